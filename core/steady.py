@@ -14,9 +14,9 @@ Residual rows:
   ``nu0 + 1 - 1/Mhat^2`` above (4), ``Mhat = max(M_e, M_u(e))`` (5). The wall needs no boundary term (no flux is the
   natural condition). The upstream element u(e) is the neighbour across the element face that the centroid velocity
   points away from, among the two grid directions the one most aligned with the velocity.
-* outer-circle rows (Dirichlet): free stream plus the compressible vortex,
-  ``Phi = x cos(alpha) + y sin(alpha) - Gamma theta_c / (2 pi)``, ``theta_c`` = the Prandtl-Glauert-stretched polar
-  angle about the quarter chord in the free-stream frame, continued through 2 pi across the cut.
+* outer-circle rows: the same weak form plus the far-field boundary integral of :mod:`core.far_field` (free stream
+  plus the compressible vortex of strength Gamma, with a Robin condition on the remaining disturbance; the same
+  condition closes the linearised unsteady problem, so this Jacobian is exactly its A0).
 * the Gamma row: Kutta condition, equal pressure (equal speed) in the two wall elements at the trailing edge,
   ``|grad Phi|^2_upper - |grad Phi|^2_lower = 0``.
 
@@ -34,6 +34,7 @@ import scipy.sparse.linalg as spla
 
 from . import elements
 from .conventions import GAMMA, MAX_LOCAL_MACH, NU0, NU1, T_MIN, temperature_ratio
+from .far_field import FarField, edge_residual, far_field
 from .grid import OGrid
 from . import loads
 
@@ -109,19 +110,20 @@ class Discretisation:
     nbr: np.ndarray  # (ne, 4) candidate upstream elements: i-1, i+1, j-1, j+1 (self where there is none)
     t_xi: np.ndarray  # (ne, 2) unit vectors of the grid directions at the centroid
     t_eta: np.ndarray
-    dirichlet: np.ndarray  # node numbers of the outer circle
+    outer: np.ndarray  # node numbers of the outer circle
     kutta_elems: tuple[int, int]  # (upper, lower) trailing-edge wall elements
     wall_elems: np.ndarray  # (ni-1,) elements with a face on the wall, in i order
     b_wall: np.ndarray  # (ni-1, 2, 4) gradient at the wall-face midpoints
-    scatter: sp.csr_matrix = field(repr=False)  # (n+1, 4 ne) sums element rows into node rows (Dirichlet rows dropped)
-    row_scale: np.ndarray = field(repr=False)  # 1 / diag of the Laplacian on node rows, 1 elsewhere
+    scatter: sp.csr_matrix = field(repr=False)  # (n+1, 4 ne) sums element rows into node rows
+    row_scale: np.ndarray = field(repr=False)  # 1 / diag of the Laplacian on node rows, 1 on the Kutta row
     # Jacobian pattern
     indptr: np.ndarray = field(repr=False)
     indices: np.ndarray = field(repr=False)
     pos_own: np.ndarray = field(repr=False)  # (ne, 4, 4)
     pos_nbr: np.ndarray = field(repr=False)  # (ne, 4 candidates, 4, 4)
     pos_gam: np.ndarray = field(repr=False)  # (ne, 4)
-    pos_dir: np.ndarray = field(repr=False)  # (nd, 2): (d, d), (d, Gamma)
+    pos_ring: np.ndarray = field(repr=False)  # (ni-1, 2, 2): far-field edge blocks
+    pos_ring_gam: np.ndarray = field(repr=False)  # (ni-1, 2): far-field edge rows, Gamma column
     pos_kutta: np.ndarray = field(repr=False)  # (2, 4) and then (Gamma, Gamma) at pos_kutta_gg
     pos_kutta_gg: int = 0
 
@@ -180,21 +182,16 @@ def discretise(grid: OGrid) -> Discretisation:
     wall = ei[ej == 0] * nej
     b_wall, _ = elements.gradient_operator(xe[wall], ye[wall], 0.0, -1.0)
 
-    dir_grid = (np.arange(nei) * nj + nj - 1)
-    dirichlet = ids[dir_grid]
-    is_dir = np.zeros(n + 1, bool)
-    is_dir[dirichlet] = True
+    outer = grid.node_ids[:, -1]  # ring nodes i = 0 .. ni-1 (the last repeats the first)
+    ring = np.stack([outer[:-1], outer[1:]], axis=1)  # far-field edges
 
     # Row scaling: the Laplacian diagonal.
     diag = np.bincount(dof.ravel(), weights=np.einsum("eaa->ea", stiff).ravel(), minlength=n + 1)
-    row_scale = np.where(is_dir | (np.arange(n + 1) == n), 1.0, 1.0 / np.where(diag > 0, diag, 1.0))
+    row_scale = np.where(np.arange(n + 1) == n, 1.0, 1.0 / np.where(diag > 0, diag, 1.0))
 
-    # Scatter of element rows into node rows, dropping Dirichlet rows.
+    # Scatter of element rows into node rows.
     rows = dof.ravel()
-    keep = ~is_dir[rows]
-    scatter = sp.csr_matrix(
-        (np.ones(keep.sum()), (rows[keep], np.arange(4 * ne)[keep])), shape=(n + 1, 4 * ne)
-    )
+    scatter = sp.csr_matrix((np.ones(rows.size), (rows, np.arange(4 * ne))), shape=(n + 1, 4 * ne))
 
     # Sparsity pattern.
     G = n
@@ -208,14 +205,12 @@ def discretise(grid: OGrid) -> Discretisation:
     # elements do (a dense column here would ruin the fill-in of the LU).
     near_cut = np.any(ecut != 0, axis=1) | np.any(np.any(ecut[nbr] != 0, axis=2), axis=1)
     r_list.append(dof[near_cut].ravel()), c_list.append(np.full(4 * near_cut.sum(), G))
-    r_list.append(dirichlet), c_list.append(dirichlet)
-    r_list.append(dirichlet), c_list.append(np.full(dirichlet.size, G))
+    r_list.append(outer), c_list.append(np.full(outer.size, G))
     for e in kutta:
         r_list.append(np.full(4, G)), c_list.append(dof[e])
     r_list.append(np.array([G])), c_list.append(np.array([G]))
     r_all, c_all = np.concatenate(r_list), np.concatenate(c_list)
-    ok = ~is_dir[r_all] | (c_all == r_all) | (c_all == G)
-    pattern = sp.csr_matrix((np.ones(ok.sum()), (r_all[ok], c_all[ok])), shape=(n + 1, n + 1))
+    pattern = sp.csr_matrix((np.ones(r_all.size), (r_all, c_all)), shape=(n + 1, n + 1))
     pattern.sum_duplicates()
     pattern.sort_indices()
     indptr, indices = pattern.indptr, pattern.indices
@@ -227,22 +222,21 @@ def discretise(grid: OGrid) -> Discretisation:
         r, c = np.asarray(r), np.asarray(c)
         return np.searchsorted(keys, r * (n + 1) + c)
 
-    # Element (Galerkin) entries of the Dirichlet rows go to the trash slot: those rows are the far-field condition.
-    pos_own = np.where(is_dir[r_own], nnz, position(r_own, np.repeat(dof[:, None, :], 4, axis=1)))
+    pos_own = position(r_own, np.repeat(dof[:, None, :], 4, axis=1))
     pos_nbr = np.stack(
         [position(r_own, np.repeat(dof[nbr[:, k]][:, None, :], 4, axis=1)) for k in range(4)], axis=1
     )
-    pos_nbr = np.where(is_dir[r_own][:, None], nnz, pos_nbr)
-    pos_gam = np.where(is_dir[dof] | ~near_cut[:, None], nnz, position(dof, np.full_like(dof, G)))
-    pos_dir = np.stack([position(dirichlet, dirichlet), position(dirichlet, np.full_like(dirichlet, G))], axis=1)
+    pos_gam = np.where(~near_cut[:, None], nnz, position(dof, np.full_like(dof, G)))
+    pos_ring = position(np.repeat(ring[:, :, None], 2, axis=2), np.repeat(ring[:, None, :], 2, axis=1))
+    pos_ring_gam = position(ring, np.full_like(ring, G))
     pos_kutta = np.stack([position(np.full(4, G), dof[e]) for e in kutta])
     pos_kutta_gg = int(position(np.array([G]), np.array([G]))[0])
 
     return Discretisation(
         grid=grid, n=n, dof=dof, cut=ecut, xe=xe, ye=ye, b_c=b_c, stiff=stiff, nbr=nbr, t_xi=txi, t_eta=teta,
-        dirichlet=dirichlet, kutta_elems=kutta, wall_elems=wall, b_wall=b_wall,
+        outer=outer[:-1], kutta_elems=kutta, wall_elems=wall, b_wall=b_wall,
         scatter=scatter, row_scale=row_scale, indptr=indptr, indices=indices, pos_own=pos_own, pos_nbr=pos_nbr,
-        pos_gam=pos_gam, pos_dir=pos_dir, pos_kutta=pos_kutta, pos_kutta_gg=pos_kutta_gg,
+        pos_gam=pos_gam, pos_ring=pos_ring, pos_ring_gam=pos_ring_gam, pos_kutta=pos_kutta, pos_kutta_gg=pos_kutta_gg,
     )
 
 
@@ -305,11 +299,13 @@ def element_state(disc: Discretisation, U: np.ndarray, flow: FlowCondition, up_k
     return ElementState(phi_e, q, q2, temp, clipped, rho, mach2, up, up_k, sel_own, mhat2, nu, rho_t)
 
 
-def far_field(disc: Discretisation, flow: FlowCondition):
-    """(g, h): the outer-circle potential is g + Gamma h (free stream plus compressible vortex)."""
-    xo, yo = disc.grid.x[:, -1], disc.grid.y[:, -1]
-    theta = vortex_angle(xo, yo, flow.alpha, np.sqrt(1.0 - flow.mach**2))[:-1]  # i = ni-1 repeats i = 0
-    return xo[:-1] * np.cos(flow.alpha) + yo[:-1] * np.sin(flow.alpha), -theta / (2 * np.pi)
+def outer_boundary(disc: Discretisation, flow: FlowCondition) -> FarField:
+    """The far-field operators of this grid and free stream (:mod:`core.far_field`)."""
+    return far_field(disc.grid, flow.mach, flow.alpha)
+
+
+def _ring_values(disc: Discretisation, ff: FarField, U: np.ndarray) -> np.ndarray:
+    return U[ff.ids] + ff.sign * U[disc.n]
 
 
 def residual(disc: Discretisation, U: np.ndarray, flow: FlowCondition, up_k=None, state=None) -> np.ndarray:
@@ -317,8 +313,11 @@ def residual(disc: Discretisation, U: np.ndarray, flow: FlowCondition, up_k=None
     st = element_state(disc, U, flow, up_k) if state is None else state
     r_e = np.einsum("eab,eb->ea", disc.stiff, st.phi_e)
     R = disc.scatter @ (st.rho_t[:, None] * r_e).ravel()
-    gff, hff = far_field(disc, flow)
-    R[disc.dirichlet] = U[disc.dirichlet] - gff - U[disc.n] * hff
+    ff = outer_boundary(disc, flow)
+    r_ff = edge_residual(ff, _ring_values(disc, ff, U), U[disc.n])
+    R = R + np.bincount(ff.ids[ff.edges].ravel(), weights=r_ff.real.ravel(), minlength=disc.n + 1)
+    if np.iscomplexobj(r_ff):
+        R = R + 1j * np.bincount(ff.ids[ff.edges].ravel(), weights=r_ff.imag.ravel(), minlength=disc.n + 1)
     eu, el = disc.kutta_elems
     R[disc.n] = st.q2[eu] - st.q2[el]
     return R
@@ -347,16 +346,18 @@ def jacobian(disc: Discretisation, U: np.ndarray, flow: FlowCondition, state=Non
     ne = disc.ne
     nnz = disc.nnz
     pos_up = disc.pos_nbr[np.arange(ne), st.up_k]
-    gff, hff = far_field(disc, flow)
+    ff = outer_boundary(disc, flow)
+    e = ff.edges
+    ring_gam = -ff.flux_h + np.einsum("kab,kb->ka", ff.mass0, (ff.sign - ff.h)[e])
     eu, el = disc.kutta_elems
     gu = 2.0 * st.q[eu] @ disc.b_c[eu]
     gl = 2.0 * st.q[el] @ disc.b_c[el]
     pos = np.concatenate(
-        [disc.pos_own.ravel(), pos_up.ravel(), disc.pos_gam.ravel(), disc.pos_dir[:, 0], disc.pos_dir[:, 1],
+        [disc.pos_own.ravel(), pos_up.ravel(), disc.pos_gam.ravel(), disc.pos_ring.ravel(), disc.pos_ring_gam.ravel(),
          disc.pos_kutta[0], disc.pos_kutta[1], [disc.pos_kutta_gg]]
     )
     val = np.concatenate(
-        [j_own.ravel(), j_up.ravel(), j_gam.ravel(), np.ones(disc.dirichlet.size), -hff, gu, -gl,
+        [j_own.ravel(), j_up.ravel(), j_gam.ravel(), ff.mass0.ravel(), ring_gam.ravel(), gu, -gl,
          [gu @ disc.cut[eu] - gl @ disc.cut[el]]]
     )
     if np.iscomplexobj(val):
