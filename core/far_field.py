@@ -13,10 +13,19 @@ where the wake cut meets the circle (the steady circulation; in unsteady flow th
 
 * ``kappa0 = 1/r`` (Robin): exact for the doublet, the leading steady disturbance beyond the vortex; it makes the
   problem non-singular without pinning the potential.
-* ``kappa1 = M / (1 + M cos(theta_n))``, ``cos(theta_n) = e_inf . n``: the first-order absorbing (Sommerfeld)
-  condition for the convected wave equation, ``dphi/dn = -(1/c_n) dphi/dt`` with ``c_n = a + V . n`` the speed at
-  which an outgoing wave leaves through the boundary (a = 1/M in free-stream units). It enters only the unsteady
-  operator A1 and lets acoustic waves and the shed wake leave the domain instead of reflecting off a fixed wall.
+* ``kappa1``: the outgoing-wave (one-way) condition of the linearised equation in uniform flow. With
+  ``phi = psi exp(j K x_s)``, ``K = w M^2 / beta^2`` (x_s along the free stream), the convected Helmholtz equation
+  becomes a Helmholtz equation for psi in the Prandtl-Glauert coordinates (x_s / beta, y_s) with wavenumber
+  ``k0 = w M / beta``, whose outgoing solution behaves like exp(-j k0 rho); so
+  ``dphi/dn = -j w kappa1 phi + ...`` with ``kappa1 = (M / beta) d rho/dn - (M / beta)^2 n_xs``
+  (= M/(1+M) downstream, M/(1-M) upstream, M/beta abeam), rho measured from the centre of the circle. It enters
+  only the unsteady operator A1 and lets acoustic waves leave the domain instead of reflecting off a fixed wall;
+  the wake leaves it through :class:`WakeSheet`.
+* In unsteady flow the Robin coefficient turns from ``1/r`` (the steady doublet) towards ``1/(2 rho)`` (outgoing
+  cylindrical waves) through a first-order filter: the term is ``kappa0 (d - psi/2)`` with an auxiliary unknown per
+  ring node, ``(j w + w_c) psi = j w d``, ``w_c = 0.8 beta / (M rho)`` (k0 rho = 0.8). With the absorbing term this
+  reproduces the exact impedance ``k0 H0(k0 rho)/H1(k0 rho) - 1/rho`` of the outgoing dipole (lift) mode to a few
+  per cent at every k0 rho, while keeping equation (7) quadratic in w (psi is one more linear unknown).
 
 At steady state (d/dt = 0) the condition is the steady far field, so the steady Jacobian is exactly the A0 of the
 linearised unsteady system. Free-stream flow is reproduced exactly (the normals are those of the polygonal boundary).
@@ -25,14 +34,15 @@ cut: both Phi and Phi_far jump by Gamma_o there).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .grid import OGrid
 
-__all__ = ["FarField", "far_field", "edge_residual"]
+__all__ = ["FarField", "far_field", "edge_residual", "WakeSheet", "wake_sheet"]
 
+FILTER_CORNER = 0.8  # k0 rho at which the Robin term of the far field turns from 1/r to 1/(2 rho)
 _G = np.array([0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0)])  # 2-point Gauss on [0, 1], weights 1/2
 
 
@@ -52,6 +62,7 @@ class FarField:
     mass1: np.ndarray  # (ni-1, 2, 2) int kappa1 N_a N_b ds per edge
     flux_inf: np.ndarray  # (ni-1, 2) int N_a dPhi_inf/dn ds
     flux_h: np.ndarray  # (ni-1, 2) int N_a dh/dn ds
+    omega_c: np.ndarray  # (ni,) corner frequency of the Robin-term filter (unsteady only, see the module docstring)
 
     @property
     def edges(self) -> np.ndarray:
@@ -81,7 +92,13 @@ def far_field(grid: OGrid, mach: float, alpha: float, centre: float = 0.25) -> F
     mass1 = np.zeros((ni - 1, 2, 2))
     flux_inf = np.zeros((ni - 1, 2))
     flux_h = np.zeros((ni - 1, 2))
-    kappa1 = mach / (1.0 + mach * (ca * nx + sa * ny))
+    # one-way (outgoing-wave) condition of the convected Helmholtz equation (see the module docstring)
+    xs0 = (0.5 * (xr[:-1] + xr[1:]) - 0.5) * ca + 0.5 * (yr[:-1] + yr[1:]) * sa
+    ys0 = -(0.5 * (xr[:-1] + xr[1:]) - 0.5) * sa + 0.5 * (yr[:-1] + yr[1:]) * ca
+    nxs, nys = nx * ca + ny * sa, -nx * sa + ny * ca
+    rho_pg = np.sqrt((xs0 / beta) ** 2 + ys0**2)
+    drho_dn = (xs0 * nxs / beta**2 + ys0 * nys) / rho_pg
+    kappa1 = (mach / beta) * drho_dn - (mach / beta) ** 2 * nxs
     for g, s in enumerate(_G):
         xg = xr[:-1] + s * dx
         yg = yr[:-1] + s * dy
@@ -100,20 +117,149 @@ def far_field(grid: OGrid, mach: float, alpha: float, centre: float = 0.25) -> F
         mass1 += (w * kappa1)[:, None, None] * nn
         flux_inf += (w * (ca * nx + sa * ny))[:, None] * na
         flux_h += (w * dh_dn)[:, None] * na
-    return FarField(ids, sign, phi_inf, h, mass0, mass1, flux_inf, flux_h)
+    xsn, ysn = (xr - 0.5) * ca + yr * sa, -(xr - 0.5) * sa + yr * ca
+    omega_c = FILTER_CORNER * beta / (mach * np.sqrt((xsn / beta) ** 2 + ysn**2))
+    return FarField(ids, sign, phi_inf, h, mass0, mass1, flux_inf, flux_h, omega_c)
 
 
-def edge_residual(ff: FarField, phi_ring, gamma_o, phid_ring=None, gammad_o=None) -> np.ndarray:
+def disturbance(ff: FarField, phi_ring, gamma_b, wake_pot=None):
+    """d = Phi - Phi_far at the ring nodes (without the free stream when called on perturbations)."""
+    d = phi_ring - gamma_b * ff.h
+    return d if wake_pot is None else d - wake_pot
+
+
+def edge_residual(ff: FarField, phi_ring, gamma_b, wake_pot=None, wake_flux=None, phid_ring=None, gammad_b=None,
+                  waked_pot=None, aux=None) -> np.ndarray:
     """Boundary-integral contribution of every edge to the rows of its two nodes, (ni-1, 2).
 
-    ``phi_ring`` (ni,): the potential at the ring nodes (both sides of the cut, i.e. including the jump);
-    ``gamma_o`` the jump at the outer end of the cut; the ``*d`` arguments their time derivatives (unsteady only).
-    Works with complex arrays (complex-step derivatives).
+    ``phi_ring`` (ni,): the potential at the ring nodes (both sides of the cut, the jump included); ``gamma_b`` the
+    circulation of the bound vortex (the steady Gamma; the trailing-edge jump g_0 in unsteady flow). Unsteady flow
+    adds the potential ``wake_pot`` (ni,) and normal-flux integrals ``wake_flux`` (ni-1, 2) of the wake sheet
+    (:class:`WakeSheet`), the time derivatives (``*d``) for the absorbing term, and the filtered disturbance
+    ``aux`` (ni,) of the Robin term. Complex-step safe.
     """
     e = ff.edges
-    d = phi_ring - ff.phi_inf - gamma_o * ff.h
-    r = -(ff.flux_inf + gamma_o * ff.flux_h) + np.einsum("kab,kb->ka", ff.mass0, d[e])
+    d = phi_ring - ff.phi_inf - gamma_b * ff.h
+    flux = ff.flux_inf + gamma_b * ff.flux_h
+    if wake_pot is not None:
+        d = d - wake_pot
+        flux = flux + wake_flux
+    if aux is not None:
+        d = d - 0.5 * aux
+    r = -flux + np.einsum("kab,kb->ka", ff.mass0, d[e])
     if phid_ring is not None:
-        dd = phid_ring - gammad_o * ff.h
+        dd = phid_ring - gammad_b * ff.h
+        if waked_pot is not None:
+            dd = dd - waked_pot
         r = r + np.einsum("kab,kb->ka", ff.mass1, dd[e])
     return r
+
+
+@dataclass(frozen=True)
+class WakeSheet:
+    """The wake as a doublet sheet, inside the grid along the cut and continued beyond the outer circle.
+
+    Nodes ``k = 0 .. m-1`` along the wake: the cut nodes ``j = 0 .. nj-1`` of the grid (``k = j``, ``k = 0`` the
+    trailing edge), then virtual nodes beyond the outer circle along the direction of the last cut segment with
+    geometrically growing spacing, to ``length`` chords past the circle, and a last semi-infinite segment.
+    With ``g_k`` the potential jump at node k (upper minus lower), segment strengths the mean of their end values,
+    the potential of the shed vorticity (bound vortex of strength g_0 at the quarter chord, :attr:`FarField.h`,
+    plus the sheet of strength g - g_0, which is what the wake adds to it) at the ring nodes is ``W @ g`` and its
+    normal-flux integrals over the ring edges ``flux @ g``. Both vanish in steady flow (all g_k equal). The sheet
+    uses the Prandtl-Glauert stretching of the normal coordinate (as the compressible vortex of the far field).
+    """
+
+    x: np.ndarray  # (m,) wake node coordinates
+    y: np.ndarray
+    n_inside: int  # nodes on the cut (nj)
+    W: np.ndarray = field(repr=False)  # (ni, m)
+    flux: np.ndarray = field(repr=False)  # (ni-1, 2, m)
+
+    @property
+    def m(self) -> int:
+        return self.x.size
+
+    @property
+    def segment_lengths(self) -> np.ndarray:
+        return np.hypot(np.diff(self.x), np.diff(self.y))
+
+
+def _doublet_segments(px, py, ax, ay, bx, by, beta, semi_infinite=None):
+    """Potential and gradient at points P (np,) of unit doublet segments A -> B (ns,), jump +1 on the left side:
+    D = (1/2 pi)(atan2(eta, xi - L) - atan2(eta, xi)). ``semi_infinite``: mask of segments that continue to
+    infinity beyond A along A -> B. Returns D (np, ns), dD/dx, dD/dy."""
+    tx, ty = bx - ax, by - ay
+    L = np.hypot(tx, ty)
+    tx, ty = tx / L, ty / L
+    nx, ny = -ty, tx
+    rx, ry = px[:, None] - ax[None, :], py[:, None] - ay[None, :]
+    xi = rx * tx + ry * ty
+    eta = beta * (rx * nx + ry * ny)
+    ang_a = np.arctan2(eta, xi)
+    ra2 = xi**2 + eta**2
+    ga_xi, ga_eta = -eta / ra2, xi / ra2
+    xb = xi - L
+    ang_b = np.arctan2(eta, xb)
+    rb2 = xb**2 + eta**2
+    gb_xi, gb_eta = -eta / rb2, xb / rb2
+    if semi_infinite is not None:
+        inf = np.broadcast_to(semi_infinite[None, :], xi.shape)
+        ang_b = np.where(inf, np.pi * np.sign(eta), ang_b)
+        gb_xi = np.where(inf, 0.0, gb_xi)
+        gb_eta = np.where(inf, 0.0, gb_eta)
+    D = (ang_b - ang_a) / (2 * np.pi)
+    d_xi = (gb_xi - ga_xi) / (2 * np.pi)
+    d_eta = beta * (gb_eta - ga_eta) / (2 * np.pi)
+    return D, d_xi * tx + d_eta * nx, d_xi * ty + d_eta * ny
+
+
+def wake_sheet(grid: OGrid, mach: float, length: float = 1000.0, growth: float = 1.04) -> WakeSheet:
+    """Build the wake sheet of ``grid`` (see :class:`WakeSheet`) for free-stream Mach ``mach``."""
+    beta = np.sqrt(1.0 - mach**2)
+    xc, yc = grid.x[0], grid.y[0]
+    ds0 = np.hypot(xc[-1] - xc[-2], yc[-1] - yc[-2])
+    tx, ty = (xc[-1] - xc[-2]) / ds0, (yc[-1] - yc[-2]) / ds0
+    s, ds = [0.0], ds0
+    while s[-1] < length:
+        s.append(s[-1] + ds)
+        ds *= growth
+    s = np.array(s[1:])
+    wx = np.concatenate([xc, xc[-1] + s * tx])
+    wy = np.concatenate([yc, yc[-1] + s * ty])
+    m = wx.size
+    # segments: m-1 finite ones and a semi-infinite one from the last node
+    ax, ay = wx, wy
+    bx = np.concatenate([wx[1:], [wx[-1] + tx]])
+    by = np.concatenate([wy[1:], [wy[-1] + ty]])
+    semi = np.zeros(m, bool)
+    semi[-1] = True
+    # node weights of the segment strengths (mean of the end values; the last one carries g_{m-1}), minus g_0
+    P = np.zeros((m, m))  # segment -> node weights
+    k = np.arange(m - 1)
+    P[k, k] = 0.5
+    P[k, k + 1] = 0.5
+    P[m - 1, m - 1] = 1.0
+
+    def on_nodes(D):
+        Wn = D @ P
+        Wn[:, 0] -= D.sum(axis=1)
+        return Wn
+
+    # ring nodes; the two on the cut sit on the sheet: evaluate just above / below it
+    xr, yr = grid.x[:, -1].copy(), grid.y[:, -1].copy()
+    eps = 1e-9
+    xr[0], yr[0] = xr[0] - eps * ty, yr[0] + eps * tx
+    xr[-1], yr[-1] = xr[-1] + eps * ty, yr[-1] - eps * tx
+    D, _, _ = _doublet_segments(xr, yr, ax, ay, bx, by, beta, semi)
+    W = on_nodes(D)
+    xo, yo = grid.x[:, -1], grid.y[:, -1]
+    dx, dy = np.diff(xo), np.diff(yo)
+    el = np.hypot(dx, dy)
+    nxo, nyo = dy / el, -dx / el
+    flux = np.zeros((xo.size - 1, 2, m))
+    for g, sg in enumerate(_G):
+        _, Dx, Dy = _doublet_segments(xo[:-1] + sg * dx, yo[:-1] + sg * dy, ax, ay, bx, by, beta, semi)
+        dn = on_nodes(Dx * nxo[:, None] + Dy * nyo[:, None])
+        na = np.array([1.0 - sg, sg])
+        flux += 0.5 * el[:, None, None] * na[None, :, None] * dn[:, None, :]
+    return WakeSheet(wx, wy, grid.nj, W, flux)

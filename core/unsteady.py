@@ -1,0 +1,630 @@
+"""Time-linearised unsteady full potential on the moving (strained) grid, in the frequency domain: equation (7),
+
+    (A0 + j w A1 + w^2 A2) v = b0 + j w b1 + w^2 b2,        w = omega_bar = omega c / V,
+
+for plunge (h positive down, per unit h/c) and pitch (nose-up, per radian, about ``axis`` chords from the leading
+edge), time factor exp(+j w t), lengths in chords, speeds in free-stream speed (../shared/spec/equations.md).
+
+The discrete unsteady system (the ALE weak form of (1)-(2) on a grid X(t) that moves with the airfoil near it and is
+fixed in the far field, :func:`core.grid.blending`) is written as  R = K(V, dV/dt, X, dX/dt) - d/dt M(V, dV/dt, X, dX/dt)
+with, per node a (elements as in :mod:`core.steady`: bilinear quadrilaterals, density per element at its centroid,
+upwinded as in (3)-(5) with the upwind directions of the mean flow),
+
+    K_a = sum_e rho~_e int_e (grad Phi - x_g) . grad N_a dOmega  + far-field boundary integral (:mod:`core.far_field`)
+    M_a = sum_e rho_e int_e N_a dOmega,
+    rho = T^(1/(gamma-1)),  T = 1 + (gamma-1)/2 M^2 (1 - |grad Phi|^2 - 2 Phi_t),  Phi_t = dPhi/dt|_node - x_g . grad Phi
+
+(x_g the grid velocity; the wall needs no boundary term: the relative normal flux vanishes on the moving wall). The
+local Mach number of the switch uses the velocity relative to the grid. Linearising about the steady flow
+(V = Vbar + v e^{j w t}, X = Xbar + dX e^{j w t}) and collecting powers of j w:
+
+    A0 = K_V (the steady Jacobian),  A1 = K_Vdot - M_V,  A2 = M_Vdot (= -int rho/a^2 N_a N_b, lumped at centroids),
+    b0 = -K_X dX,  b1 = -(K_Xdot - M_X) dX,  b2 = -M_Xdot dX.
+
+Unknowns ``v = [phi at the n distinct nodes ; g_0 .. g_{nj-1}]``: the wake jump is an unknown at every cut node
+(g_k at radial index j = k; g_0 at the trailing edge). Rows: the n node rows, the Kutta row (n) and the wake rows
+(n + k, k >= 1). The Kutta row is equal pressure in the two trailing-edge wall elements by the unsteady Bernoulli
+equation, ``(|grad Phi|^2 + 2 Phi_t)_upper - (...)_lower = 0`` (at steady state: the steady Kutta row). The wake rows
+convect the jump with the mean flow, ``dg/dt + Ubar dg/ds = 0``, by the box scheme
+``(g_k - g_{k-1}) + j w tau_k (g_k + g_{k-1}) / 2 = 0`` with ``tau_k = ds_k / Ubar_k`` (no amplitude error, phase error
+O((w tau_k)^3); the exact solution is g(s) = g_0 exp(-j w int ds / Ubar)). At w = 0 every g_k equals g_0 and the system
+reduces to the steady Jacobian with its single circulation column.
+
+The element matrices are exact derivatives of the element functions, taken by the complex step per local degree of
+freedom (vectorised over elements; no truncation error), so every term of the strained-grid ALE form, the upwinding
+and the switch is included without hand-derived formulas; the directional derivatives along the grid motion (the b
+vectors) are complex steps of the global functions. tests/test_unsteady.py checks the assembled matrices against
+complex-step derivatives of the global residual.
+
+Loads (26): c_l (normal to the free stream, positive up) and c_m (nose-up about the pitch axis, which moves with the
+airfoil) from the linearised surface pressure, Cp from the unsteady Bernoulli equation at the wall-face midpoints,
+including the rotation and displacement of the faces: ``y = T0 v + j w T1 v + d0 + j w d1``.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from . import elements
+from .far_field import FarField, WakeSheet, disturbance, edge_residual, far_field, wake_sheet
+from .grid import blending
+from .steady import SteadyFlow, switch
+
+__all__ = [
+    "MOTIONS", "Motion", "UnsteadySystem", "LinearOperators", "FrequencyResponse", "linearise",
+    "frequency_response", "unsteady_solution", "rigid_displacement",
+]
+
+MOTIONS = ("plunge", "pitch")
+_H = 1e-30  # complex step
+
+
+@dataclass(frozen=True)
+class Motion:
+    """A rigid motion per unit amplitude: 'plunge' (h/c, positive down) or 'pitch' (radian, nose-up about ``axis``)."""
+
+    kind: str
+    axis: float = 0.25
+
+    def __post_init__(self):
+        if self.kind not in MOTIONS:
+            raise ValueError(f"unknown motion {self.kind!r}: choose 'pitch' or 'plunge'")
+        if not np.isfinite(self.axis):
+            raise ValueError(f"pitch axis must be a finite number of chords, got {self.axis}")
+
+
+def rigid_displacement(motion: Motion, x, y):
+    """(dx, dy) of the points (x, y) for a unit motion: plunge (0, -1); pitch nose-up about (axis, 0): (y, -(x - axis))."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    if motion.kind == "plunge":
+        return np.zeros_like(x), -np.ones_like(y)
+    return y.copy(), -(x - motion.axis)
+
+
+def _cp(q2eff, mach, gamma):
+    """Cp = 2/(gamma M^2)(rho^gamma - 1) for the unsteady Bernoulli argument q2eff = |grad Phi|^2 + 2 Phi_t (complex safe)."""
+    t = 1.0 + 0.5 * (gamma - 1.0) * mach**2 * (1.0 - q2eff)
+    return 2.0 / (gamma * mach**2) * np.expm1(gamma / (gamma - 1.0) * np.log(t))
+
+
+@dataclass(frozen=True)
+class UnsteadySystem:
+    """The discrete unsteady system about one steady flow: K, M, loads as functions of (V, Vdot, X, Xdot).
+
+    Every function accepts complex arrays (complex-step derivatives). ``X`` and ``Xdot`` are (x, y) pairs of (ni, nj)
+    grid arrays. The upstream element of every element is frozen at that of the mean flow.
+    """
+
+    steady: SteadyFlow = field(repr=False)
+    n: int
+    nj: int
+    jloc: np.ndarray  # (ne, 4) radial index j of each local node (which wake jump a cut node uses)
+    up: np.ndarray  # (ne,) upstream element of the mean flow
+    ff: FarField = field(repr=False)
+    wake: WakeSheet = field(repr=False)
+    tau: np.ndarray  # (m-1,) convection time of the wake segments (inside the grid and beyond)
+    n0: np.ndarray = field(repr=False)  # shape functions at the centroid (4,)
+
+    @property
+    def size(self) -> int:
+        return self.n + self.wake.m + self.ff.ids.size - 1
+
+    @property
+    def aux_start(self) -> int:
+        """First of the ring auxiliary unknowns psi (one per distinct ring node)."""
+        return self.n + self.wake.m
+
+    def ring_aux(self, V):
+        na = self.aux_start
+        idx = np.arange(self.ff.ids.size)
+        idx[-1] = 0
+        return V[na + idx]
+
+    @property
+    def disc(self):
+        return self.steady.disc
+
+    @property
+    def flow(self):
+        return self.steady.flow
+
+    # -- state vectors ----------------------------------------------------------------------------------------
+    def mean_state(self) -> np.ndarray:
+        """Vbar in the unsteady unknowns (every wake jump equal to the circulation)."""
+        U = self.steady.U
+        return np.concatenate([U[: self.n], np.full(self.wake.m, U[self.n]), np.zeros(self.ff.ids.size - 1)])
+
+    def element_values(self, V) -> np.ndarray:
+        d = self.disc
+        return V[d.dof] + d.cut * V[self.n + self.jloc]
+
+    def grid_field(self, V) -> np.ndarray:
+        """A state on the (ni, nj) grid with both sides of the cut."""
+        g = self.disc.grid
+        j = np.broadcast_to(np.arange(g.nj), g.shape)
+        return V[g.node_ids] + g.cut_sign * V[self.n + j]
+
+    def element_coords(self, X):
+        eg = self.disc.grid.elements
+        return X[0].ravel()[eg], X[1].ravel()[eg]
+
+    # -- element functions ------------------------------------------------------------------------------------
+    def _centroid_fields(self, phi_e, phid_e, xe, ye, xde, yde):
+        """Velocity, grid velocity, Phi_t, T, rho and relative Mach^2 at the element centroids."""
+        fl = self.flow
+        b, _ = elements.gradient_operator(xe, ye, 0.0, 0.0)
+        q = np.einsum("eka,ea->ek", b, phi_e)
+        xg = np.stack([xde @ self.n0, yde @ self.n0], axis=1)
+        phit = phid_e @ self.n0 - np.sum(xg * q, axis=1)
+        q2 = q[:, 0] ** 2 + q[:, 1] ** 2
+        temp = 1.0 + fl.c * (1.0 - q2 - 2.0 * phit)
+        rho = temp ** (1.0 / (fl.gamma - 1.0))
+        vr = q - xg
+        mach2 = (vr[:, 0] ** 2 + vr[:, 1] ** 2) * fl.mach**2 / temp
+        return q, q2, phit, rho, mach2
+
+    def _k_elements(self, own, up):
+        """Element rows of K: rho~_e int (grad Phi - x_g) . grad N_a, (ne, 4). ``own``/``up``: (phi, phid, x, y, xd, yd)."""
+        phi_e, phid_e, xe, ye, xde, yde = own
+        _, _, _, rho, m2 = self._centroid_fields(*own)
+        _, _, _, rho_u, m2_u = self._centroid_fields(*up)
+        sel = np.real(m2) >= np.real(m2_u)
+        nu, _ = switch(np.where(sel, m2, m2_u), self.flow.nu0, self.flow.nu1)
+        rho_t = rho - nu * (rho - rho_u)
+        acc = 0.0
+        for xi, eta, w in elements.quadrature_points():
+            b, det = elements.gradient_operator(xe, ye, xi, eta)
+            nq = elements.shape(xi, eta)
+            g = np.einsum("eka,ea->ek", b, phi_e) - np.stack([xde @ nq, yde @ nq], axis=1)
+            acc = acc + w * elements._absdet(det)[:, None] * np.einsum("ek,eka->ea", g, b)
+        return rho_t[:, None] * acc
+
+    def _m_elements(self, own):
+        """Element rows of M: rho_e int N_a dOmega, (ne, 4)."""
+        _, _, _, rho, _ = self._centroid_fields(*own)
+        xe, ye = own[2], own[3]
+        acc = 0.0
+        for xi, eta, w in elements.quadrature_points():
+            _, det = elements.gradient_operator(xe, ye, xi, eta)
+            acc = acc + w * elements._absdet(det)[:, None] * elements.shape(xi, eta)[None, :]
+        return rho[:, None] * acc
+
+    def _gather(self, V, Vd, X, Xd):
+        xe, ye = self.element_coords(X)
+        xde, yde = self.element_coords(Xd)
+        own = (self.element_values(V), self.element_values(Vd), xe, ye, xde, yde)
+        up = tuple(a[self.up] for a in own)
+        return own, up
+
+    # -- global functions -------------------------------------------------------------------------------------
+    def K(self, V, Vd, X, Xd) -> np.ndarray:
+        """K(V, Vdot, X, Xdot): node rows (weak form + far field), Kutta row, wake rows."""
+        d, n = self.disc, self.n
+        own, up = self._gather(V, Vd, X, Xd)
+        out = np.zeros(self.size, dtype=np.result_type(V, Vd, X[0], Xd[0], float))
+        np.add.at(out, d.dof.ravel(), self._k_elements(own, up).ravel())
+        ff, wk = self.ff, self.wake
+        go, god = V[n + self.nj - 1], Vd[n + self.nj - 1]
+        ring = V[ff.ids] + ff.sign * go
+        ringd = Vd[ff.ids] + ff.sign * god
+        na = self.aux_start
+        g, gd = V[n:na], Vd[n:na]
+        aux, auxd = self.ring_aux(V), self.ring_aux(Vd)
+        r_ff = edge_residual(ff, ring, V[n], wk.W @ g, wk.flux @ g, ringd, Vd[n], wk.W @ gd, aux)
+        np.add.at(out, ff.ids[ff.edges].ravel(), r_ff.ravel())
+        dd = disturbance(ff, ringd, Vd[n], wk.W @ gd)
+        out[na:] = (ff.omega_c * aux + auxd - dd)[:-1]
+        out[n] = self._kutta(own)
+        out[n + 1 : na] = (g[1:] - g[:-1]) + 0.5 * self.tau * (gd[1:] + gd[:-1])
+        return out
+
+    def _kutta(self, own):
+        eu, el = self.disc.kutta_elems
+        sub = tuple(a[[eu, el]] for a in own)
+        _, q2, phit, _, _ = self._centroid_fields(*sub)
+        e = q2 + 2.0 * phit
+        return e[0] - e[1]
+
+    def M(self, V, Vd, X, Xd) -> np.ndarray:
+        """M(V, Vdot, X, Xdot): node rows only (zero on the Kutta and wake rows)."""
+        own, _ = self._gather(V, Vd, X, Xd)
+        out = np.zeros(self.size, dtype=np.result_type(V, Vd, X[0], Xd[0], float))
+        np.add.at(out, self.disc.dof.ravel(), self._m_elements(own).ravel())
+        return out
+
+    def _face_loads(self, phi_w, phid_w, xw, yw, xdw, ydw, pivot):
+        """Per wall face (c_l, c_m) contributions, (2, nf): Cp from unsteady Bernoulli at the face midpoints."""
+        fl = self.flow
+        b, _ = elements.gradient_operator(xw, yw, 0.0, -1.0)
+        nm = elements.shape(0.0, -1.0)
+        q = np.einsum("eka,ea->ek", b, phi_w)
+        xg = np.stack([xdw @ nm, ydw @ nm], axis=1)
+        phit = phid_w @ nm - np.sum(xg * q, axis=1)
+        cp = _cp(q[:, 0] ** 2 + q[:, 1] ** 2 + 2.0 * phit, fl.mach, fl.gamma)
+        dx, dy = xw[:, 1] - xw[:, 0], yw[:, 1] - yw[:, 0]
+        xm, ym = 0.5 * (xw[:, 1] + xw[:, 0]), 0.5 * (yw[:, 1] + yw[:, 0])
+        fx, fy = -cp * dy, cp * dx
+        cl = -fx * np.sin(fl.alpha) + fy * np.cos(fl.alpha)
+        cm = -((xm - pivot[0]) * fy - (ym - pivot[1]) * fx)
+        return np.stack([cl, cm])
+
+    def _wall_inputs(self, V, Vd, X, Xd):
+        w = self.disc.wall_elems
+        xe, ye = self.element_coords(X)
+        xde, yde = self.element_coords(Xd)
+        return self.element_values(V)[w], self.element_values(Vd)[w], xe[w], ye[w], xde[w], yde[w]
+
+    def loads(self, V, Vd, X, Xd, pivot) -> np.ndarray:
+        """(c_l, c_m) of the state, c_m about ``pivot`` (x, y)."""
+        return self._face_loads(*self._wall_inputs(V, Vd, X, Xd), pivot).sum(axis=1)
+
+
+def _wake_convection_times(steady: SteadyFlow, min_speed: float = 0.05) -> np.ndarray:
+    """tau_k = ds_k / Ubar_k along the cut: Ubar_k the mean-flow velocity along the segment, averaged over the
+    elements on either side of the cut."""
+    disc = steady.disc
+    g = disc.grid
+    ni, nj = g.shape
+    st = steady.state
+    nej = nj - 1
+    e_up = np.arange(nej)  # elements (0, j)
+    e_lo = (ni - 2) * nej + np.arange(nej)  # elements (ni-2, j)
+    tx, ty = np.diff(g.x[0]), np.diff(g.y[0])
+    ds = np.hypot(tx, ty)
+    qbar = 0.5 * (st.q[e_up] + st.q[e_lo])
+    speed = (qbar[:, 0] * tx + qbar[:, 1] * ty) / ds
+    if np.any(speed < min_speed):
+        raise ValueError("the mean flow along the wake cut is not directed downstream; cannot convect the wake")
+    return ds / speed
+
+
+def make_system(steady: SteadyFlow, wake_length: float = 1000.0) -> UnsteadySystem:
+    """The discrete unsteady system about ``steady``; the wake is continued ``wake_length`` chords beyond the grid
+    (:class:`core.far_field.WakeSheet`), convected there at the free-stream speed."""
+    disc = steady.disc
+    g = disc.grid
+    jloc = g.elements % g.nj
+    st = steady.state
+    wk = wake_sheet(g, steady.mach, wake_length)
+    tau = np.concatenate([_wake_convection_times(steady), wk.segment_lengths[g.nj - 1 :]])
+    return UnsteadySystem(
+        steady=steady, n=disc.n, nj=g.nj, jloc=jloc, up=st.up, ff=far_field(g, steady.mach, steady.flow.alpha),
+        wake=wk, tau=tau, n0=elements.shape(0.0, 0.0),
+    )
+
+
+@dataclass(frozen=True)
+class LinearOperators:
+    """A0, A1, A2 (real CSR, N x N), per motion the right-hand sides (b0, b1, b2), and the load operators
+    ``y = T0 v + j w T1 v + d0 + j w d1`` (y = [c_l, c_m], c_m about the pitch axis ``axis``)."""
+
+    system: UnsteadySystem = field(repr=False)
+    axis: float
+    A0: sp.csr_matrix = field(repr=False)
+    A1: sp.csr_matrix = field(repr=False)
+    A2: sp.csr_matrix = field(repr=False)
+    b: dict = field(repr=False)  # motion -> (3, N)
+    T0: np.ndarray = field(repr=False)  # (2, N)
+    T1: np.ndarray = field(repr=False)
+    d: dict = field(repr=False)  # motion -> (2, 2): rows d0, d1
+    grid_motion: dict = field(repr=False)  # motion -> (dx, dy) grid arrays per unit motion
+    seconds: float
+
+    @property
+    def size(self) -> int:
+        return self.A0.shape[0]
+
+    @property
+    def steady(self) -> SteadyFlow:
+        return self.system.steady
+
+    def matrix(self, omega: float) -> sp.csc_matrix:
+        return (self.A0 + (1j * omega) * self.A1 + omega**2 * self.A2).tocsc()
+
+    def rhs(self, motion: str, omega: float) -> np.ndarray:
+        b0, b1, b2 = self.b[motion]
+        return b0 + 1j * omega * b1 + omega**2 * b2
+
+    def loads(self, motion: str, omega: float, v: np.ndarray) -> np.ndarray:
+        """[c_l, c_m] per unit motion for the solution v at reduced frequency omega."""
+        d0, d1 = self.d[motion]
+        return self.T0 @ v + 1j * omega * (self.T1 @ v) + d0 + 1j * omega * d1
+
+
+def _element_matrices(fun, inputs, slot, up_inputs=None):
+    """d fun / d inputs[slot][:, a] for a = 0..3 by the complex step: (ne, 4 rows, 4 cols)."""
+    cols = []
+    for a in range(4):
+        args = [np.asarray(x, complex) for x in inputs]
+        args[slot] = args[slot].copy()
+        args[slot][:, a] += 1j * _H
+        val = fun(tuple(args)) if up_inputs is None else fun(tuple(args), up_inputs)
+        cols.append(val.imag / _H)
+    return np.stack(cols, axis=2)
+
+
+def _element_matrices_up(fun, own, up, slot):
+    cols = []
+    own_c = tuple(np.asarray(x, complex) for x in own)
+    for a in range(4):
+        args = [np.asarray(x, complex) for x in up]
+        args[slot] = args[slot].copy()
+        args[slot][:, a] += 1j * _H
+        cols.append(fun(own_c, tuple(args)).imag / _H)
+    return np.stack(cols, axis=2)
+
+
+def _assemble(sys: UnsteadySystem, blocks, elem_rows, elem_cols_elem):
+    """COO triplets of element blocks (ne, 4, 4) with rows dof[elem_rows] and columns of the elements
+    ``elem_cols_elem`` (their own values, the cut jump included)."""
+    d = sys.disc
+    r = np.broadcast_to(d.dof[:, :, None], blocks.shape)
+    cdof = np.broadcast_to(d.dof[elem_cols_elem][:, None, :], blocks.shape)
+    ccut = np.broadcast_to(d.cut[elem_cols_elem][:, None, :], blocks.shape)
+    cj = np.broadcast_to(sys.n + sys.jloc[elem_cols_elem][:, None, :], blocks.shape)
+    m = ccut != 0
+    rows = np.concatenate([r.ravel(), r[m]])
+    cols = np.concatenate([cdof.ravel(), cj[m]])
+    vals = np.concatenate([blocks.ravel(), (blocks * ccut)[m]])
+    return rows, cols, vals
+
+
+def linearise(steady: SteadyFlow, axis: float = 0.25, blend_inner: float = 1.0, blend_outer: float | None = None,
+              wake_length: float = 1000.0):
+    """The operators of equation (7) about ``steady`` for plunge and for pitch about ``axis`` (chords)."""
+    t0 = time.perf_counter()
+    if not np.isfinite(axis):
+        raise ValueError(f"pitch axis must be a finite number of chords, got {axis}")
+    sys = make_system(steady, wake_length)
+    d, n, N = sys.disc, sys.n, sys.size
+    g = d.grid
+    X = (g.x, g.y)
+    Z = (np.zeros(g.shape), np.zeros(g.shape))
+    Vb = sys.mean_state()
+    Vz = np.zeros(N)
+    own, up = sys._gather(Vb, Vz, X, Z)
+    ne = d.ne
+    self_e = np.arange(ne)
+
+    triplets = {0: [], 1: [], 2: []}
+    # K: own and upstream values, of V (A0) and Vdot (A1)
+    kfun = sys._k_elements
+    for slot, which in ((0, 0), (1, 1)):
+        blk = _element_matrices(kfun, own, slot, tuple(np.asarray(x, complex) for x in up))
+        triplets[which].append(_assemble(sys, blk, self_e, self_e))
+        blk = _element_matrices_up(kfun, own, up, slot)
+        triplets[which].append(_assemble(sys, blk, self_e, sys.up))
+    # M: own values of V (-> -A1) and Vdot (-> A2)
+    mfun = sys._m_elements
+    blk = _element_matrices(mfun, own, 0)
+    r, c, v = _assemble(sys, blk, self_e, self_e)
+    triplets[1].append((r, c, -v))
+    blk = _element_matrices(mfun, own, 1)
+    triplets[2].append(_assemble(sys, blk, self_e, self_e))
+
+    # Far field (linear in the ring values, g_0, the outer jump g_o and the wake jumps)
+    ff, wk = sys.ff, sys.wake
+    e = ff.edges
+    rows_e = ff.ids[e]
+    go = n + sys.nj - 1
+    wake_cols = n + np.arange(wk.m)
+    for which, mass in ((0, ff.mass0), (1, ff.mass1)):
+        triplets[which].append((np.repeat(rows_e[:, :, None], 2, axis=2).ravel(),
+                                np.repeat(rows_e[:, None, :], 2, axis=1).ravel(), mass.ravel()))
+        triplets[which].append((rows_e.ravel(), np.full(e.size, go), np.einsum("kab,kb->ka", mass, ff.sign[e]).ravel()))
+        c0 = -np.einsum("kab,kb->ka", mass, ff.h[e]) - (ff.flux_h if which == 0 else 0.0)
+        triplets[which].append((rows_e.ravel(), np.full(e.size, n), c0.ravel()))
+        cw = -np.einsum("kab,kbm->kam", mass, wk.W[e]) - (wk.flux if which == 0 else 0.0)
+        triplets[which].append((np.repeat(rows_e.ravel(), wk.m), np.tile(wake_cols, e.size), cw.ravel()))
+    # ... the filtered Robin term (A0) and the filter rows (w_c psi in A0; psi - d in A1)
+    na = sys.aux_start
+    aux_idx = np.arange(ff.ids.size)
+    aux_idx[-1] = 0
+    aux_e = na + aux_idx[e]
+    triplets[0].append((np.repeat(rows_e[:, :, None], 2, axis=2).ravel(),
+                        np.repeat(aux_e[:, None, :], 2, axis=1).ravel(), (-0.5 * ff.mass0).ravel()))
+    i = np.arange(ff.ids.size - 1)
+    triplets[0].append((na + i, na + i, ff.omega_c[i]))
+    triplets[1].append((na + i, na + i, np.ones(i.size)))
+    triplets[1].append((na + i, ff.ids[i], -np.ones(i.size)))
+    triplets[1].append((na + i, np.full(i.size, go), -ff.sign[i]))
+    triplets[1].append((na + i, np.full(i.size, n), ff.h[i]))
+    triplets[1].append((np.repeat(na + i, wk.m), np.tile(wake_cols, i.size), wk.W[i].ravel()))
+
+    # Kutta row: complex step on the two trailing-edge elements' values
+    eu, el = d.kutta_elems
+    for slot, which in ((0, 0), (1, 1)):
+        for k, ek in enumerate((eu, el)):
+            for a in range(4):
+                args = [np.asarray(x, complex).copy() for x in own]
+                args[slot][ek, a] += 1j * _H
+                val = sys._kutta(tuple(args)).imag / _H
+                cols = [d.dof[ek, a]] + ([n + sys.jloc[ek, a]] if d.cut[ek, a] != 0 else [])
+                coefs = [1.0] + ([d.cut[ek, a]] if d.cut[ek, a] != 0 else [])
+                for cidx, cf in zip(cols, coefs):
+                    triplets[which].append((np.array([n]), np.array([cidx]), np.array([val * cf])))
+
+    # Wake rows
+    k = np.arange(1, sys.wake.m)
+    triplets[0].append((n + k, n + k, np.ones(k.size)))
+    triplets[0].append((n + k, n + k - 1, -np.ones(k.size)))
+    triplets[1].append((n + k, n + k, 0.5 * sys.tau))
+    triplets[1].append((n + k, n + k - 1, 0.5 * sys.tau))
+
+    mats = []
+    for which in (0, 1, 2):
+        r = np.concatenate([t[0] for t in triplets[which]])
+        c = np.concatenate([t[1] for t in triplets[which]])
+        v = np.concatenate([t[2] for t in triplets[which]])
+        A = sp.csr_matrix((v, (r, c)), shape=(N, N))
+        A.sum_duplicates()
+        A.eliminate_zeros()
+        mats.append(A)
+
+    # Load operators T0, T1 (per wall face, complex step on local values)
+    w = d.wall_elems
+    wall_in = sys._wall_inputs(Vb, Vz, X, Z)
+    pivot0 = np.array([axis, 0.0])
+    T = []
+    for slot in (0, 1):
+        Ts = np.zeros((2, N))
+        for a in range(4):
+            args = [np.asarray(x, complex).copy() for x in wall_in]
+            args[slot][:, a] += 1j * _H
+            val = sys._face_loads(*args, pivot0).imag / _H  # (2, nf)
+            np.add.at(Ts, (slice(None), d.dof[w, a]), val)
+            m = d.cut[w, a] != 0
+            np.add.at(Ts, (slice(None), n + sys.jloc[w, a][m]), val[:, m] * d.cut[w, a][m])
+        T.append(Ts)
+
+    # Right-hand sides and the motion terms of the loads: complex steps of the global functions along dX
+    bl = blending(g, blend_inner, blend_outer)
+    ring_b = bl[:, -1]
+    if np.any(ring_b != 0):
+        raise ValueError("the blending function must vanish on the outer circle (the far field does not move)")
+    b, dterm, motion_grid = {}, {}, {}
+    for kind in MOTIONS:
+        mo = Motion(kind, axis)
+        dxr, dyr = rigid_displacement(mo, g.x, g.y)
+        dX = (bl * dxr, bl * dyr)
+        motion_grid[kind] = dX
+        dpx, dpy = rigid_displacement(mo, np.array([axis]), np.array([0.0]))
+        b[kind], dterm[kind] = motion_terms(sys, dX, pivot0, np.array([dpx[0], dpy[0]]))
+    return LinearOperators(
+        system=sys, axis=float(axis), A0=mats[0], A1=mats[1], A2=mats[2], b=b, T0=T[0], T1=T[1], d=dterm,
+        grid_motion=motion_grid, seconds=time.perf_counter() - t0,
+    )
+
+
+def motion_terms(sys: UnsteadySystem, dX, pivot, dpivot):
+    """Right-hand sides (b0, b1, b2) and load terms (d0, d1) of a grid motion dX = (dx, dy) (ni, nj) per unit
+    amplitude, with the moment reference ``pivot`` moving by ``dpivot``: complex steps of the global functions."""
+    g = sys.disc.grid
+    Xc = (g.x.astype(complex), g.y.astype(complex))
+    Zc = (np.zeros(g.shape, complex), np.zeros(g.shape, complex))
+    Vbc = sys.mean_state().astype(complex)
+    Vzc = np.zeros(sys.size, complex)
+    Xp = (Xc[0] + 1j * _H * dX[0], Xc[1] + 1j * _H * dX[1])
+    Xdp = (Zc[0] + 1j * _H * dX[0], Zc[1] + 1j * _H * dX[1])
+    K_X = sys.K(Vbc, Vzc, Xp, Zc).imag / _H
+    K_Xd = sys.K(Vbc, Vzc, Xc, Xdp).imag / _H
+    M_X = sys.M(Vbc, Vzc, Xp, Zc).imag / _H
+    M_Xd = sys.M(Vbc, Vzc, Xc, Xdp).imag / _H
+    b = np.stack([-K_X, -(K_Xd - M_X), -M_Xd])
+    piv = np.asarray(pivot, float) + 1j * _H * np.asarray(dpivot, float)
+    d0 = sys.loads(Vbc, Vzc, Xp, Zc, piv).imag / _H
+    d1 = sys.loads(Vbc, Vzc, Xc, Xdp, np.asarray(pivot, complex)).imag / _H
+    return b, np.stack([d0, d1])
+
+
+@dataclass(frozen=True)
+class FrequencyResponse:
+    """c_l and c_m per unit motion at each reduced frequency (complex, time factor exp(+j w t))."""
+
+    motion: str
+    axis: float
+    omega: np.ndarray
+    cl: np.ndarray
+    cm: np.ndarray
+    method: str
+    seconds: float
+    states: np.ndarray | None = field(default=None, repr=False)  # (n_omega, N) unsteady solutions
+
+    @property
+    def seconds_per_frequency(self) -> float:
+        return self.seconds / max(1, self.omega.size)
+
+    def to_json(self) -> dict:
+        return {
+            "motion": self.motion, "axis": self.axis, "omega": self.omega.tolist(),
+            "cl": [[float(c.real), float(c.imag)] for c in self.cl],
+            "cm": [[float(c.real), float(c.imag)] for c in self.cm],
+            "method": self.method, "seconds": self.seconds, "seconds_per_frequency": self.seconds_per_frequency,
+        }
+
+
+def check_frequencies(omega) -> np.ndarray:
+    w = np.atleast_1d(np.asarray(omega, float))
+    if w.size == 0:
+        raise ValueError("no reduced frequencies given")
+    if not np.all(np.isfinite(w)):
+        raise ValueError("reduced frequencies must be finite numbers")
+    if np.any(w < 0):
+        raise ValueError(f"reduced frequencies must be >= 0, got {w[w < 0][0]}")
+    return w
+
+
+def frequency_response(ops: LinearOperators, omega, motions=MOTIONS, keep_states: bool = False, progress=None):
+    """Direct solution of (7) at every reduced frequency (one complex sparse LU per frequency, shared by the
+    motions). Returns {motion: FrequencyResponse}."""
+    w = check_frequencies(omega)
+    for m in motions:
+        Motion(m)
+    t0 = time.perf_counter()
+    out = {m: np.zeros((w.size, 2), complex) for m in motions}
+    states = {m: np.zeros((w.size, ops.size), complex) for m in motions} if keep_states else None
+    for k, om in enumerate(w):
+        lu = spla.splu(ops.matrix(om), permc_spec="MMD_AT_PLUS_A")
+        for m in motions:
+            v = lu.solve(ops.rhs(m, om))
+            out[m][k] = ops.loads(m, om, v)
+            if keep_states:
+                states[m][k] = v
+        if progress is not None:
+            progress(k + 1, w.size)
+    sec = time.perf_counter() - t0
+    return {
+        m: FrequencyResponse(m, ops.axis, w, out[m][:, 0], out[m][:, 1], "direct", sec,
+                             states[m] if keep_states else None)
+        for m in motions
+    }
+
+
+@dataclass(frozen=True)
+class UnsteadySolution:
+    """The unsteady flow of one motion at one frequency: potential on the grid and complex surface Cp (per unit
+    motion), for plotting."""
+
+    motion: str
+    omega: float
+    phi: np.ndarray  # (ni, nj) complex, both sides of the cut
+    x_surface: np.ndarray
+    cp: np.ndarray  # complex first-harmonic Cp per wall face
+    cl: complex
+    cm: complex
+
+
+def unsteady_solution(ops: LinearOperators, motion: str, omega: float) -> UnsteadySolution:
+    Motion(motion)
+    om = float(check_frequencies(omega)[0])
+    v = spla.splu(ops.matrix(om), permc_spec="MMD_AT_PLUS_A").solve(ops.rhs(motion, om))
+    sys = ops.system
+    g = sys.disc.grid
+    X = (g.x.astype(complex), g.y.astype(complex))
+    dX = ops.grid_motion[motion]
+    Vb = sys.mean_state().astype(complex)
+
+    def face_cp(dv_re, dvd_re, dx_re, dxd_re):
+        V = Vb + 1j * _H * dv_re
+        Vd = 1j * _H * dvd_re
+        Xp = (X[0] + 1j * _H * dx_re[0], X[1] + 1j * _H * dx_re[1])
+        Xd = (1j * _H * dxd_re[0], 1j * _H * dxd_re[1])
+        phi_w, phid_w, xw, yw, xdw, ydw = sys._wall_inputs(V, Vd, Xp, Xd)
+        b, _ = elements.gradient_operator(xw, yw, 0.0, -1.0)
+        nm = elements.shape(0.0, -1.0)
+        q = np.einsum("eka,ea->ek", b, phi_w)
+        xg = np.stack([xdw @ nm, ydw @ nm], axis=1)
+        phit = phid_w @ nm - np.sum(xg * q, axis=1)
+        return _cp(q[:, 0] ** 2 + q[:, 1] ** 2 + 2.0 * phit, sys.flow.mach, sys.flow.gamma).imag / _H
+
+    zero = (np.zeros(g.shape), np.zeros(g.shape))
+    vd = 1j * om * v
+    # the linear response to a complex perturbation: real-direction part + j imaginary-direction part
+    cp_re = face_cp(v.real, vd.real, dX, zero)
+    cp_im = face_cp(v.imag, vd.imag, zero, (om * dX[0], om * dX[1]))
+    y = ops.loads(motion, om, v)
+    return UnsteadySolution(motion, om, sys.grid_field(v), ops.steady.x_surface, cp_re + 1j * cp_im, y[0], y[1])
