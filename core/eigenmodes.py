@@ -68,8 +68,9 @@ a real matrix would return conjugate pairs instead; see ../shared/notes/viz-stac
 Region completeness. ``eigs`` returns the k eigenvalues of largest |theta| = 1/|lam - sigma|, i.e. the k nearest
 sigma. For a region R with bound rho = max over z in R of |z - sigma|, every eigenvalue inside R is found once the
 farthest of the k converged eigenvalues is farther than rho (|theta_k| < 1/rho). Otherwise the request k is grown
-(assuming a two-dimensional density of eigenvalues, k -> 1.3 k (rho / d_k)^2, at least k + 16, at most 4 k) and eigs
-is called again. The result reports ``complete`` and a ``reason``. (This trusts ARPACK to return the k nearest;
+(k -> 1.25 k (rho / d_k)^alpha with the local density exponent alpha = log2(N(d_k) / N(d_k / 2)) in [1, 2] of the
+converged values, at least k + 16, at most 4 k) and eigs is called again; the left-vector run then asks only for the
+eigenvalues up to the farthest one kept, plus a margin. The result reports ``complete`` and a ``reason``. (This trusts ARPACK to return the k nearest;
 tests/test_eigenmodes.py checks it against dense QZ, including regions with real eigenvalues on their edge. ARPACK
 gives no intermediate Ritz values, so the callback reports operator applications during a run and the converged
 eigenvalues after each run.)
@@ -614,6 +615,17 @@ def _quadratic_vectors(theta, V, n):
     return mu, X
 
 
+def _density_exponent(dist):
+    """Local growth exponent alpha of the count N(r) ~ r^alpha of eigenvalues about the shift, from the converged
+    distances: log2(N(d) / N(d/2)), clipped to [1, 2] (1: eigenvalues along a line, e.g. near the imaginary axis;
+    2: filling an area)."""
+    d = float(np.max(dist))
+    n_half = int(np.count_nonzero(dist <= 0.5 * d))
+    if n_half < 4:
+        return 2.0
+    return float(np.clip(np.log2(len(dist) / n_half), 1.0, 2.0))
+
+
 def _eigs(op, k, ncv, tol, maxiter, v0):
     try:
         vals, vecs = spla.eigs(op, k=k, which="LM", ncv=ncv, tol=tol, maxiter=maxiter, v0=v0)
@@ -739,7 +751,11 @@ def eigenmodes(A0, A1=None, A2=None, *, region=None, sigma=None, factor: PencilF
         if time_budget is not None and time.perf_counter() - t0 > time_budget:
             reason = f"time budget of {time_budget:g} s exhausted after {rounds} round(s)"
             break
-        grow = 1.3 * k * (bound / max(farthest, 1e-300)) ** 2 if ok and farthest > 0 else 2 * k
+        if ok and farthest > 0:
+            alpha = _density_exponent(dist)
+            grow = 1.25 * len(dist) * (bound / farthest) ** alpha
+        else:
+            grow = 2 * k
         k = int(min(kmax, max(k + 16, min(4 * k, math.ceil(grow)))))
         prev = vecs[:, inside]
 
@@ -752,7 +768,10 @@ def eigenmodes(A0, A1=None, A2=None, *, region=None, sigma=None, factor: PencilF
     Psi = None
     extra = {"matvecs_right": matvecs[0]}
     if left and lam_in.size:
-        kl = min(kmax, max(k, lam_in.size))
+        # the left run needs the nearest eigenvalues up to the farthest one kept, plus a margin
+        d_in = np.abs(lam_in - sigma).max()
+        n_near = int(np.count_nonzero(np.abs(lam - sigma) <= d_in * (1 + 1e-9)))
+        kl = min(kmax, n_near + max(8, n_near // 10))
         Psi = None
         for attempt in range(2):
             lamL, Y, _, okL = run(True, kl, v0_from(None))

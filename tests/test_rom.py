@@ -209,6 +209,20 @@ def test_arnoldi_w2_term_and_feedthrough(prob):
     assert rel_err(M.outputs(w, feedthrough=False), Y) < EXACT
 
 
+def test_outputs_with_a_rate_term_T1(prob, dense):
+    """Loads y = T0 phi + j w T1 phi (the real load operators have a rate term): exact in both exact ROMs."""
+    P, b, T, w, _ = prob
+    T1 = np.roll(T, 7, axis=1) * 0.5
+    phi = direct(P, b, T, w, field=True)  # (F, n, m)
+    Y = T @ phi + 1j * w[:, None, None] * (T1 @ phi)
+    Ma = arnoldi_rom(P, b, 150, shift=0.3 + 1.0j, T=T, T1=T1)
+    assert rel_err(Ma.outputs(w), Y) < EXACT
+    Me = eigenmode_rom(P, b, spectrum=dense, shift=0.5 + 0.5j, n_corrections=3, T=T, T1=T1)
+    assert rel_err(Me.outputs(w), Y) < EXACT
+    Mt1 = arnoldi_rom(P, b, 150, shift=0.3 + 1.0j, T1=T1)  # T1 alone
+    assert rel_err(Mt1.outputs(w), Y - T @ phi) < EXACT
+
+
 def test_arnoldi_invariant_subspace_small_pencil():
     P = _small_dense("algebraic", n=10)
     rng = np.random.default_rng(0)

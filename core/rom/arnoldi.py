@@ -47,7 +47,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..eigenmodes import PencilFactor, QuadraticPencil, as_pencil
-from .model import FrequencyModel, as_feedthrough, as_rhs
+from .model import FrequencyModel, as_feedthrough, as_rhs, output_map
 
 __all__ = ["arnoldi_rom", "block_krylov_basis"]
 
@@ -135,17 +135,19 @@ def block_krylov_basis(factor: PencilFactor, C0, k: int, deflation_tol: float = 
     return V[:, :filled], H[:filled, :filled], invariant, sizes
 
 
-def arnoldi_rom(pencil, b, k: int, *, shift=0j, T=None, d=None, factor: PencilFactor | None = None,
+def arnoldi_rom(pencil, b, k: int, *, shift=0j, T=None, d=None, T1=None, factor: PencilFactor | None = None,
                 deflation_tol: float = 1e-10, passes: int = 2, input_names: Sequence[str] = (),
                 output_names: Sequence[str] = (), evaluator: str = "auto",
                 callback: Callable[[int, int], None] | None = None) -> FrequencyModel:
     """Block Arnoldi-Ritz ROM of (7) with k states about the shift s (complex).
 
     pencil: QuadraticPencil (or (A0, A1, A2)); b: right-hand sides (b0, b1, b2), each (n,) or (n, m) for m motions
-    (coefficients of 1, j w, w^2), or an array (3, n, m); T: output map (p x n, dense or sparse), d: output
-    feedthrough (d0, d1, d2) each (p, m); factor: a PencilFactor of Q(shift) to reuse (else one LU is made here).
-    Returns a FrequencyModel (kind 'arnoldi'): A = I, E = H, B = beta, C = T V2, basis = V2; info has 'ritz'
-    (Ritz values lam = s + 1/nu), 'seconds', 'lu_seconds', 'orthogonality' (||V^H V - I||), 'invariant'.
+    (coefficients of 1, j w, w^2), or an array (3, n, m); outputs y = T phi + j w T1 phi + d0 + j w d1 + w^2 d2:
+    T, T1 (p x n, dense or sparse, None = zero; T1 through the state's mu phi block, see model.output_map), d the
+    feedthrough (d0, d1, d2) each (p, m) (None entries = zero); factor: a PencilFactor of Q(shift) to reuse (else one LU is made here).
+    Returns a FrequencyModel (kind 'arnoldi'): A = I, E = H, B = beta, C = T V2 + T1 (V1 + s V2), basis = V2; info
+    has 'ritz' (Ritz values lam = s + 1/nu, sorted by distance to s), 'seconds', 'build_seconds' (all but the LU),
+    'lu_seconds', 'orthogonality' (||V^H V - I||_F), 'invariant', 'block_sizes'.
     """
     t0 = time.perf_counter()
     if isinstance(pencil, (tuple, list)):
@@ -170,20 +172,18 @@ def arnoldi_rom(pencil, b, k: int, *, shift=0j, T=None, d=None, factor: PencilFa
     kk = V.shape[1]
     beta = _proj(V, C0).reshape(kk, m, 3).transpose(2, 0, 1)  # (3, k, m)
     V2 = np.ascontiguousarray(V[n:])
-    if T is None:
-        C = np.zeros((0, kk), complex)
-    else:
-        C = np.asarray(T @ V2)
+    C = output_map(T, T1, V2, V[:n], shift)
     D = as_feedthrough(d, C.shape[0], m)
     t_build = time.perf_counter() - t1
     ortho = float(np.linalg.norm(_proj(V, V) - np.eye(kk)))
-    nu = np.linalg.eigvals(H)
-    ritz = shift + 1.0 / nu[np.abs(nu) > 1e-14 * max(np.abs(nu).max(initial=0.0), 1e-300)]
-    info = {"ritz": ritz[np.argsort(np.abs(ritz - shift))], "k_requested": int(k), "invariant": invariant,
+    info = {"k_requested": int(k), "invariant": invariant,
             "block_sizes": sizes,
             "orthogonality": ortho, "lu_seconds": t_lu, "build_seconds": t_build,
             "seconds": 0.0}
     model = FrequencyModel(np.eye(kk), H, beta, C, D, shift, V2, (kk,), "arnoldi", tuple(input_names),
                            tuple(output_names), ("arnoldi",), info, evaluator)
+    ritz = model.poles()  # Ritz values lam = s + 1/nu, nu the eigenvalues of H (from the evaluator's factorisation)
+    ritz = ritz[np.abs(ritz - shift) < 1e14 * (1 + abs(shift))]
+    info["ritz"] = ritz[np.argsort(np.abs(ritz - shift))]
     info["seconds"] = time.perf_counter() - t0
     return model

@@ -43,7 +43,7 @@ from typing import Sequence
 import numpy as np
 
 from ..eigenmodes import Box, Circle, PencilFactor, QuadraticPencil, Spectrum, as_pencil, eigenmodes
-from .model import FrequencyModel, as_feedthrough, as_rhs
+from .model import FrequencyModel, as_feedthrough, as_rhs, output_map
 
 __all__ = ["eigenmode_rom", "neglected_mode_bound", "error_factor"]
 
@@ -78,14 +78,15 @@ def error_factor(model: FrequencyModel, w) -> np.ndarray:
 
 
 def eigenmode_rom(pencil, b, *, spectrum: Spectrum | None = None, region=None, shift=None, n_corrections: int = 5,
-                  T=None, d=None, factor: PencilFactor | None = None, modes=None, input_names: Sequence[str] = (),
+                  T=None, d=None, T1=None, factor: PencilFactor | None = None, modes=None, input_names: Sequence[str] = (),
                   output_names: Sequence[str] = (), evaluator: str = "auto", **eig_kwargs) -> FrequencyModel:
     """Eigenmode ROM (10)-(13) with Nc = n_corrections static corrections about the shift s (28)-(30).
 
     pencil: QuadraticPencil (or (A0, A1, A2)); b: (b0, b1, b2) each (n,) or (n, m), or an array (3, n, m);
     spectrum: a Spectrum with left vectors (else it is computed: eigenmodes(pencil, region=region, sigma=shift,
     factor=factor, **eig_kwargs)); shift: default spectrum.sigma; modes: optional boolean mask / index array of the
-    spectrum's modes to keep; T, d: outputs y = T phi + d(w); factor: PencilFactor of Q(shift) to reuse.
+    spectrum's modes to keep; T, T1, d: outputs y = T phi + j w T1 phi + d0 + j w d1 + w^2 d2 (T1 through the
+    mu phi block of the state vectors, see model.output_map); factor: PencilFactor of Q(shift) to reuse.
     Returns a FrequencyModel (kind 'eigenmode', blocks ('modes', 'static')); info has 'eigenvalues', 'c' (the
     y^T calB x used), 'n_corrections', 'neglected_bound' (R of neglected_mode_bound), 'seconds'.
     """
@@ -120,11 +121,12 @@ def eigenmode_rom(pencil, b, *, spectrum: Spectrum | None = None, region=None, s
     c = np.einsum("ni,ni->i", Psi, pencil.A2 @ X2) * (2 * lam) - np.einsum("ni,ni->i", Psi, pencil.A1 @ X2)
     PB = (Psi.T @ bcols) / c[:, None]  # (modes, q): psi_i^T b / c_i
     nm = lam.shape[0]
-    C_modes = np.zeros((0, nm), complex) if T is None else np.asarray(T @ X2)
+    C_modes = output_map(T, T1, X2, X2 * mu, s)  # modal state vectors x_s = [mu_i x2 ; x2]
     p = C_modes.shape[0]
 
     # static chain
-    S = np.zeros((n, Nc * q), complex)
+    S = np.zeros((n, Nc * q), complex)  # phi block of the chain vectors
+    S1 = np.zeros((n, Nc * q), complex)  # their mu phi block (for outputs with T1)
     if Nc:
         if factor is None or factor.sigma != s:
             factor = pencil.factor(s)
@@ -134,7 +136,9 @@ def eigenmode_rom(pencil, b, *, spectrum: Spectrum | None = None, region=None, s
         for k in range(Nc):
             if k:
                 U = factor.apply(U)  # u_{s,k+1} = calA_s^{-1} calB u_{s,k}
-            S[:, k * q:(k + 1) * q] = U[n:] - X2 @ (PB / mu[:, None] ** (k + 1))
+            coef = PB / mu[:, None] ** (k + 1)
+            S[:, k * q:(k + 1) * q] = U[n:] - X2 @ coef
+            S1[:, k * q:(k + 1) * q] = U[:n] - (X2 * mu) @ coef
     kc = Nc * q
     ktot = nm + kc
     A = np.zeros((ktot, ktot), complex)
@@ -151,7 +155,7 @@ def eigenmode_rom(pencil, b, *, spectrum: Spectrum | None = None, region=None, s
             E[nm + k * q + idx, nm + (k - 1) * q + idx] = 1.0
         for j in range(3):
             B[j, nm + j * m + np.arange(m), np.arange(m)] = 1.0
-    C_static = np.zeros((p, kc), complex) if T is None else np.asarray(T @ S).reshape(p, kc)
+    C_static = output_map(T, T1, S, S1, s)
     C = np.hstack([C_modes.reshape(p, nm), C_static])
     basis = np.hstack([X2, S])
     D = as_feedthrough(d, p, m)

@@ -53,7 +53,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-__all__ = ["FrequencyModel", "Descriptor", "AeroRows", "as_rhs", "as_feedthrough"]
+__all__ = ["FrequencyModel", "Descriptor", "AeroRows", "as_rhs", "as_feedthrough", "output_map"]
 
 EIG_COND_MAX = 1e6  # largest cond(W) for the partial-fraction evaluator; beyond it, Schur
 _SOLVE_CHUNK = 64
@@ -108,6 +108,26 @@ def as_feedthrough(d, p: int, m: int) -> np.ndarray:
         if x is not None:
             out[j] = np.asarray(x).reshape(p, m)
     return out
+
+
+def output_map(T, T1, phi_basis, muphi_basis, shift) -> np.ndarray:
+    """C of y = C z for outputs y = T phi + j w T1 phi (loads with a rate term), for a state-space basis.
+
+    The reduced state represents u_s = [mu phi ; phi] (mu = j w - s) by [muphi_basis ; phi_basis] z, so
+    j w phi = (mu + s) phi = (muphi_basis + s phi_basis) z and C = T phi_basis + T1 (muphi_basis + s phi_basis):
+    a constant output map (no j w in C), exact wherever the state is. T or T1 may be None (zero).
+    """
+    k = phi_basis.shape[1]
+    C = None
+    if T is not None:
+        C = np.asarray(T @ phi_basis, dtype=complex)
+    if T1 is not None:
+        C1 = np.asarray(T1 @ (muphi_basis + shift * phi_basis), dtype=complex)
+        C = C1 if C is None else C + C1
+    if C is None:
+        return np.zeros((0, k), complex)
+    p = (T if T is not None else T1).shape[0]
+    return C.reshape(p, k)
 
 
 class Descriptor(NamedTuple):
