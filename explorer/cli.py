@@ -4,12 +4,19 @@ Subcommands:
 
 * ``eigenfoil steady --airfoil NAME|FILE --mach M --alpha DEG [--grid 129x51] [--radius 10] [--max-iter N] [--json]``
   solves the steady transonic full-potential flow (:func:`core.steady.solve_steady`) and prints its loads.
+* ``eigenfoil response --airfoil NAME|FILE --mach M --alpha DEG --motion pitch|plunge [--axis 0.25] --omega SPEC
+  [--grid 129x51] [--radius 10] [--max-iter N] [--json]`` linearises the unsteady flow about that steady flow
+  (:func:`core.unsteady.linearise`) and prints the frequency response c_l(omega), c_m(omega) of the motion
+  (:func:`core.unsteady.frequency_response`, one sparse LU per frequency). SPEC is ``start:stop:count`` (inclusive,
+  like numpy.linspace) or a comma list ``0.1,0.5,1`` of reduced frequencies omega_bar = omega c / V >= 0.
 
 Exit codes: 0 success; 2 bad input or usage (one line ``eigenfoil: error: ...`` on stderr, nothing on stdout);
 3 Newton's method did not converge (one line naming the last residual and what to try); 130 interrupted.
 
 Conventions (../shared/spec/equations.md, "Units and conventions"): lengths in chords, angles of attack in degrees
-on the command line, c_l positive up (normal to the free stream), c_m positive nose-up about the quarter chord.
+on the command line, c_l positive up (normal to the free stream), c_m positive nose-up about the quarter chord
+(``response``: about the pitch axis). Unsteady coefficients are complex amplitudes per unit motion (plunge h/c positive
+down, pitch per radian nose-up) with time factor exp(+j omega t).
 """
 from __future__ import annotations
 
@@ -18,6 +25,8 @@ import json
 import math
 import os
 import sys
+from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence, TextIO
 
@@ -31,10 +40,18 @@ EXIT_INTERRUPTED = 130
 #: Largest outer radius (chords) accepted: the far field is a compressible vortex, so 10 (the paper's) is enough;
 #: far beyond this the radial stretching degrades the grid until Newton's method stalls (R = 1e9 does).
 MAX_RADIUS = 1000.0
+#: Largest |pitch axis| accepted (chords from the leading edge): 1e4 still gives finite loads, 1e300 overflows to NaN.
+MAX_AXIS = 1000.0
+#: Most reduced frequencies one ``response`` may ask for (each is a sparse LU of the whole linearised system).
+MAX_FREQUENCIES = 10000
 
 
 class InputError(Exception):
     """Bad user input; str(e) is the one-line message printed after ``eigenfoil: error:``."""
+
+
+class NoConvergence(Exception):
+    """The steady solve did not converge; str(e) is the one-line message printed after ``eigenfoil: error:``."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -71,24 +88,51 @@ def build_parser() -> argparse.ArgumentParser:
         "nose-up about the quarter chord.",
         epilog="Exit codes: 0 ok, 2 bad input, 3 Newton's method did not converge.",
     )
-    st.add_argument(
+    _add_case_arguments(st)
+    st.add_argument("--json", action="store_true",
+                    help="print one JSON object (the solution summary plus the airfoil name) on stdout")
+    st.set_defaults(func=cmd_steady)
+
+    rs = sub.add_parser(
+        "response",
+        help="unsteady frequency response c_l(omega), c_m(omega) to plunge or pitch",
+        description="Solve the steady flow, linearise the unsteady full potential about it (equation 7 of the "
+        "paper) and solve it at each reduced frequency omega_bar = omega c / V. Coefficients are complex "
+        "amplitudes per unit motion (plunge h/c positive down, pitch per radian nose-up about --axis), time "
+        "factor exp(+j omega t); c_l positive up, c_m positive nose-up about the pitch axis.",
+        epilog="Exit codes: 0 ok, 2 bad input, 3 Newton's method did not converge (steady flow).",
+    )
+    _add_case_arguments(rs)
+    rs.add_argument("--motion", required=True, metavar="pitch|plunge",
+                    help="pitch (per radian, nose-up about --axis) or plunge (per unit h/c, positive down)")
+    rs.add_argument("--axis", type=float, default=0.25, metavar="X",
+                    help="pitch axis and moment reference, chords from the leading edge (default 0.25)")
+    rs.add_argument("--omega", required=True, metavar="SPEC",
+                    help="reduced frequencies omega c / V >= 0: start:stop:count (inclusive, e.g. 0:2:41) or a "
+                    "comma list (e.g. 0.1,0.5,1)")
+    rs.add_argument("--json", action="store_true",
+                    help="print one JSON object (the response, its timings and the case) on stdout")
+    # --method eigen|arnoldi will choose among RESPONSE_METHODS; until then every response is the direct one
+    rs.set_defaults(func=cmd_response, method="direct")
+    return parser
+
+
+def _add_case_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of a steady flow case, shared by every subcommand that solves one."""
+    p.add_argument(
         "--airfoil", required=True, metavar="NAME|FILE",
         help="naca0012 (any NACA 4-digit code, '-closed' for a closed trailing edge), naca64a010, "
         "naca64a010-tr903, mbba3, or a Selig/Lednicer coordinate file",
     )
-    st.add_argument("--mach", required=True, type=float, metavar="M", help="free-stream Mach number, 0 < M < 1")
-    st.add_argument("--alpha", required=True, type=float, metavar="DEG",
-                    help="angle of attack in degrees (positive nose-up), |alpha| <= 15")
-    st.add_argument("--grid", default="129x51", metavar="NIxNJ",
-                    help="O-grid nodes around x nodes outward (default 129x51, as in the paper)")
-    st.add_argument("--radius", type=float, default=10.0, metavar="R",
-                    help=f"outer-boundary radius in chords, 2 <= R <= {MAX_RADIUS:g} (default 10)")
-    st.add_argument("--max-iter", type=int, default=None, metavar="N",
-                    help="at most N Newton steps per Mach-continuation stage (default: the solver's, 40)")
-    st.add_argument("--json", action="store_true",
-                    help="print one JSON object (the solution summary plus the airfoil name) on stdout")
-    st.set_defaults(func=cmd_steady)
-    return parser
+    p.add_argument("--mach", required=True, type=float, metavar="M", help="free-stream Mach number, 0 < M < 1")
+    p.add_argument("--alpha", required=True, type=float, metavar="DEG",
+                   help="angle of attack in degrees (positive nose-up), |alpha| <= 15")
+    p.add_argument("--grid", default="129x51", metavar="NIxNJ",
+                   help="O-grid nodes around x nodes outward (default 129x51, as in the paper)")
+    p.add_argument("--radius", type=float, default=10.0, metavar="R",
+                   help=f"outer-boundary radius in chords, 2 <= R <= {MAX_RADIUS:g} (default 10)")
+    p.add_argument("--max-iter", type=int, default=None, metavar="N",
+                   help="at most N Newton steps per Mach-continuation stage (default: the solver's, 40)")
 
 
 # --------------------------------------------------------------------------------------------------------------
@@ -104,6 +148,90 @@ def _finite(name: str, value: float) -> float:
 def _one_line(exc: BaseException) -> str:
     text = " ".join(str(exc).split())
     return text or type(exc).__name__
+
+
+@dataclass(frozen=True)
+class _Case:
+    """A checked steady flow case: the airfoil, its grid and the flow condition."""
+
+    foil: object  # core.geometry.Airfoil
+    grid: object  # core.grid.OGrid
+    mach: float
+    alpha: float
+    max_iter: int | None
+
+    def describe(self) -> str:
+        ni, nj = self.grid.shape
+        return f"{self.foil.name} at M = {self.mach:g}, alpha = {self.alpha:g} deg on {ni}x{nj}"
+
+
+def _case(args: argparse.Namespace) -> _Case:
+    """Check the options of :func:`_add_case_arguments` and build the grid; InputError for any bad value."""
+    from core.geometry import AirfoilError
+    from core.grid import GridError, make_ogrid, parse_grid
+    from core.steady import FlowCondition
+
+    mach = _finite("--mach", args.mach)
+    alpha = _finite("--alpha", args.alpha)
+    radius = _finite("--radius", args.radius)
+    if radius > MAX_RADIUS:
+        raise InputError(f"argument --radius: at most {MAX_RADIUS:g} chords, got {radius:g}")
+    if args.max_iter is not None and args.max_iter < 1:
+        raise InputError(f"argument --max-iter: must be a positive integer, got {args.max_iter}")
+    try:
+        FlowCondition(mach, alpha)  # the solver's own checks of M and alpha, before any work is done
+        ni, nj = parse_grid(args.grid)
+        foil = _airfoil(args.airfoil)
+        grid = make_ogrid(foil, ni, nj, radius)
+    except (AirfoilError, GridError, ValueError) as exc:
+        raise InputError(_one_line(exc)) from None
+    return _Case(foil, grid, mach, alpha, args.max_iter)
+
+
+def _motion(args: argparse.Namespace) -> tuple[str, float]:
+    """The checked --motion and --axis."""
+    from core.unsteady import Motion
+
+    axis = _finite("--axis", args.axis)
+    if abs(axis) > MAX_AXIS:
+        raise InputError(f"argument --axis: at most {MAX_AXIS:g} chords from the leading edge, got {axis:g}")
+    try:
+        mo = Motion(args.motion, axis)
+    except ValueError as exc:
+        raise InputError(f"argument --motion: {_one_line(exc)}") from None
+    return mo.kind, mo.axis
+
+
+def parse_omega(spec: str):
+    """Reduced frequencies from ``start:stop:count`` (inclusive, as numpy.linspace: count 1 gives start) or a comma
+    list ``w1,w2,...``; InputError unless a well-formed spec of 1..MAX_FREQUENCIES finite values >= 0."""
+    import numpy as np
+    from core.unsteady import check_frequencies
+
+    malformed = InputError(f"argument --omega: expected start:stop:count (e.g. 0:2:41) or a comma list of "
+                           f"numbers (e.g. 0.1,0.5,1), got {spec!r}")
+    parts = spec.split(":")
+    try:
+        if len(parts) == 3:
+            start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
+        elif len(parts) == 1:
+            values = [float(v) for v in spec.split(",")]
+            count = len(values)
+        else:
+            raise malformed
+    except ValueError:
+        raise malformed from None
+    if count < 1:
+        raise InputError(f"argument --omega: the count of start:stop:count must be at least 1, got {count}")
+    if count > MAX_FREQUENCIES:
+        raise InputError(f"argument --omega: at most {MAX_FREQUENCIES} frequencies, got {count}")
+    try:
+        if len(parts) == 3:
+            check_frequencies([start, stop])  # both ends, also where count = 1 drops stop
+            values = np.linspace(start, stop, count)
+        return check_frequencies(values)
+    except ValueError as exc:
+        raise InputError(f"argument --omega: {_one_line(exc)}") from None
 
 
 # --------------------------------------------------------------------------------------------------------------
@@ -133,7 +261,9 @@ def _num(value: float, spec: str) -> str:
 
 
 class _Progress:
-    """One-line, self-overwriting Newton progress display on a terminal."""
+    """One-line, self-overwriting progress display on a terminal (Newton steps, then any later stages)."""
+
+    BAR = 24  # characters of the frequency bar
 
     def __init__(self, stream: TextIO):
         self.stream = stream
@@ -144,18 +274,42 @@ class _Progress:
             self.width = 80
         self.width = max(self.width, 20)
 
-    def __call__(self, step) -> None:
-        line = (f"Newton step {step.iteration:3d}  M = {step.mach:.4f}  residual {step.residual:.2e}  "
-                f"step length {step.step_length:.3g}  supersonic elements {step.supersonic_elements}")
+    def show(self, line: str) -> None:
         self.stream.write("\r" + line[: self.width - 1] + "\033[K")  # never wrap, or '\r' cannot overwrite it
         self.stream.flush()
         self.shown = True
+
+    def __call__(self, step) -> None:
+        """The Newton callback of solve_steady."""
+        self.show(f"Newton step {step.iteration:3d}  M = {step.mach:.4f}  residual {step.residual:.2e}  "
+                  f"step length {step.step_length:.3g}  supersonic elements {step.supersonic_elements}")
+
+    def frequencies(self, omega):
+        """A progress(k, n) callback for a frequency sweep over ``omega``: called after frequency k of n."""
+
+        def progress(k: int, n: int) -> None:
+            done = round(self.BAR * k / n)
+            self.show(f"frequency {k:{len(str(n))}d}/{n} [{'#' * done}{'.' * (self.BAR - done)}]  "
+                      f"omega = {omega[k - 1]:.4g}")
+
+        return progress
 
     def clear(self) -> None:
         if self.shown:
             self.stream.write("\r\033[K")
             self.stream.flush()
             self.shown = False
+
+
+@contextmanager
+def _progress(args: argparse.Namespace, stderr: TextIO):
+    """A _Progress on stderr if it is a terminal (and the output is not --json), else None; cleared on exit."""
+    progress = _Progress(stderr) if not args.json and _isatty(stderr) else None
+    try:
+        yield progress
+    finally:  # leave the terminal line clean, whatever happened
+        if progress:
+            progress.clear()
 
 
 def format_steady(airfoil: str, s: dict) -> str:
@@ -180,53 +334,116 @@ def format_steady(airfoil: str, s: dict) -> str:
     return "\n".join(lines)
 
 
+RESPONSE_COLUMNS = ("omega", "Re cl", "Im cl", "|cl|", "phase deg", "Re cm", "Im cm")
+
+
+def format_response(r: dict) -> str:
+    """The header (case and conventions) and the table of a response result (the --json object)."""
+    ni, nj = r["grid"]
+    if r["motion"] == "pitch":
+        unit = f"pitch about x/c = {r['axis']:g}, per radian nose-up"
+    else:
+        unit = "plunge, per unit h/c positive down"
+    n = len(r["omega"])
+    lines = [
+        f"airfoil   {r['airfoil']}",
+        f"grid      {ni}x{nj} O-grid, outer radius {r['radius']:g} chords, {r['n_unknowns']} unknowns "
+        "(linearised system)",
+        f"flow      M = {r['mach']:g}, alpha = {r['alpha']:g} deg (steady solve {r['steady_seconds']:.2f} s, "
+        f"linearise {r['linearise_seconds']:.2f} s)",
+        f"motion    {unit}",
+        "loads     complex amplitudes per unit motion, time factor exp(+j w t), w = omega_bar = omega c / V;",
+        f"          c_l positive up, c_m positive nose-up about x/c = {r['axis']:g}; phase of c_l "
+        "relative to the motion",
+        f"method    {r['method']}: {n} frequenc{'y' if n == 1 else 'ies'} in {r['seconds']:.2f} s "
+        f"({r['seconds_per_frequency']:.3f} s each)",
+        "",
+        " ".join(f"{c:>10}" for c in RESPONSE_COLUMNS),
+        " ".join("-" * 10 for _ in RESPONSE_COLUMNS),
+    ]
+    for w, cl, cm in zip(r["omega"], r["cl"], r["cm"]):
+        cl, cm = _complex(cl), _complex(cm)
+        row = (w, cl.real, cl.imag, abs(cl), math.degrees(math.atan2(cl.imag, cl.real)), cm.real, cm.imag)
+        lines.append(" ".join(_num(v, ">10.2f" if k == 4 else ">10.4f") for k, v in enumerate(row)))
+    return "\n".join(lines)
+
+
+def _complex(pair) -> complex:
+    """complex from a JSON [re, im] pair (None, a non-finite value in JSON, as NaN)."""
+    re, im = (math.nan if v is None else v for v in pair)
+    return complex(re, im)
+
+
 # --------------------------------------------------------------------------------------------------------------
 # Commands
 
 
-def cmd_steady(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
-    from core.geometry import AirfoilError
-    from core.grid import GridError, make_ogrid, parse_grid
-    from core.steady import ConvergenceError, FlowCondition, solve_steady
+def _solve(case: _Case, progress) -> "core.steady.SteadyFlow":
+    """solve_steady for the case; NoConvergence (the one-line message of exit 3) if Newton's method fails."""
+    from core.steady import ConvergenceError, solve_steady
 
-    mach = _finite("--mach", args.mach)
-    alpha = _finite("--alpha", args.alpha)
-    radius = _finite("--radius", args.radius)
-    if radius > MAX_RADIUS:
-        raise InputError(f"argument --radius: at most {MAX_RADIUS:g} chords, got {radius:g}")
-    if args.max_iter is not None and args.max_iter < 1:
-        raise InputError(f"argument --max-iter: must be a positive integer, got {args.max_iter}")
+    options = {} if case.max_iter is None else {"max_iter": case.max_iter}
     try:
-        FlowCondition(mach, alpha)  # the solver's own checks of M and alpha, before any work is done
-        ni, nj = parse_grid(args.grid)
-        foil = _airfoil(args.airfoil)
-        grid = make_ogrid(foil, ni, nj, radius)
-    except (AirfoilError, GridError, ValueError) as exc:
-        raise InputError(_one_line(exc)) from None
-
-    progress = _Progress(stderr) if not args.json and _isatty(stderr) else None
-    options = {} if args.max_iter is None else {"max_iter": args.max_iter}
-    try:
-        try:
-            flow = solve_steady(grid, mach, alpha, callback=progress, **options)
-        finally:  # leave the terminal line clean, whatever happened
-            if progress:
-                progress.clear()
+        return solve_steady(case.grid, case.mach, case.alpha, callback=progress, **options)
     except ConvergenceError as exc:
         steps = len(exc.history)
-        stderr.write(
-            f"{PROG}: error: Newton's method did not converge for {foil.name} at M = {mach:g}, alpha = {alpha:g} deg "
-            f"on {ni}x{nj}: last scaled residual {exc.residual:.3e} after {steps} Newton "
-            f"step{'' if steps == 1 else 's'}; try a finer --grid (e.g. 257x101), a lower --mach, a smaller --alpha "
-            "or a larger --max-iter\n"
-        )
-        return EXIT_NO_CONVERGENCE
+        raise NoConvergence(
+            f"Newton's method did not converge for {case.describe()}: last scaled residual {exc.residual:.3e} "
+            f"after {steps} Newton step{'' if steps == 1 else 's'}; try a finer --grid (e.g. 257x101), a lower "
+            "--mach, a smaller --alpha or a larger --max-iter"
+        ) from None
 
+
+def cmd_steady(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
+    case = _case(args)
+    with _progress(args, stderr) as progress:
+        flow = _solve(case, progress)
     summary = _plain(flow.summary())
     if args.json:
-        stdout.write(json.dumps({"airfoil": foil.name, **summary}, allow_nan=False) + "\n")
+        stdout.write(json.dumps({"airfoil": case.foil.name, **summary}, allow_nan=False) + "\n")
     else:
-        stdout.write(format_steady(foil.name, summary) + "\n")
+        stdout.write(format_steady(case.foil.name, summary) + "\n")
+    stdout.flush()
+    return EXIT_OK
+
+
+def _direct_response(ops, omega, motion: str, progress):
+    """One sparse LU of (7) per frequency (core.unsteady.frequency_response)."""
+    from core.unsteady import frequency_response
+
+    return frequency_response(ops, omega, motions=(motion,), progress=progress)[motion]
+
+
+#: How ``response`` solves (7): name (the future ``--method`` choice) -> function(ops, omega, motion, progress)
+#: returning a core.unsteady.FrequencyResponse; progress(k, n) is None or is called after each frequency.
+RESPONSE_METHODS = {"direct": _direct_response}
+
+
+def cmd_response(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
+    from core.eigenmodes import blas_threads
+    from core.unsteady import linearise
+
+    motion, axis = _motion(args)
+    omega = parse_omega(args.omega)
+    solve_response = RESPONSE_METHODS[args.method]
+    case = _case(args)
+    # Single-threaded BLAS: the work is sparse LUs and many small dense products, which threaded OpenBLAS makes no
+    # faster on an idle machine and 10-100 times slower on a busy one (see core.eigenmodes.blas_threads).
+    with _progress(args, stderr) as progress, blas_threads(1):
+        flow = _solve(case, progress)
+        if progress:
+            progress.show(f"linearising about the steady flow ({flow.n_unknowns} steady unknowns)")
+        ops = linearise(flow, axis)
+        response = solve_response(ops, omega, motion, progress.frequencies(omega) if progress else None)
+    result = _plain({
+        "airfoil": case.foil.name, "mach": flow.mach, "alpha": flow.alpha_deg, **response.to_json(),
+        "steady_seconds": flow.seconds, "linearise_seconds": ops.seconds, "n_unknowns": ops.size,
+        "grid": list(flow.grid.shape), "radius": flow.grid.radius,
+    })
+    if args.json:
+        stdout.write(json.dumps(result, allow_nan=False) + "\n")
+    else:
+        stdout.write(format_response(result) + "\n")
     stdout.flush()
     return EXIT_OK
 
@@ -262,6 +479,9 @@ def main(argv: Sequence[str] | None = None, stdout: TextIO | None = None, stderr
     except InputError as exc:
         stderr.write(f"{PROG}: error: {_one_line(exc)}\n")
         return EXIT_USAGE
+    except NoConvergence as exc:
+        stderr.write(f"{PROG}: error: {_one_line(exc)}\n")
+        return EXIT_NO_CONVERGENCE
     except KeyboardInterrupt:
         stderr.write(f"\n{PROG}: interrupted\n")
         return EXIT_INTERRUPTED

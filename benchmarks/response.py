@@ -1,0 +1,113 @@
+"""Timing of the unsteady frequency response (what ``eigenfoil response`` does): steady solve, linearisation, and the
+direct solve of equation (7) per frequency, split into its parts, against a whole 41-frequency sweep.
+
+    python3 benchmarks/response.py             (from the repo root; several minutes on 2 cores)
+    python3 benchmarks/response.py --quick     (129x51 only; about a minute)
+    python3 benchmarks/response.py --threaded  (leave OpenBLAS threading as it is; default: one thread, as the CLI)
+
+For NACA 0012 at alpha = 0, M = 0.5 (subsonic) and M = 0.8 (transonic), on 129x51 and 257x101, all in one run:
+
+* steady: one ``solve_steady`` from a cold start (discretisation and Mach continuation included, grid generation not);
+* linearise: ``core.unsteady.linearise`` about that flow (A0, A1, A2, both motions' right-hand sides, load operators);
+* per frequency, as ``frequency_response`` does it: matrix (``ops.matrix(w)``: A0 + j w A1 + w^2 A2 to CSC), LU
+  (``scipy.sparse.linalg.splu`` of that matrix, the same ordering), solve (building the right-hand side and the
+  back-substitution, for both motions), loads (``ops.loads``, both motions), and their sum. The LU's pivoting, and so
+  its fill and time, change with the frequency (129x51, M 0.5: fill 7.7 at omega_bar = 1, 9.5 at 2; LU 30 % slower),
+  so each part is the mean over omega_bar = 0, 0.5, 1, 1.5, 2 (SPLIT) of its median time at each;
+* sweep: ``frequency_response`` over omega_bar = 0..2 (41 frequencies) with both motions;
+* sweep / (41 LU): how much of the sweep the LUs are not (1 = nothing but LUs).
+
+Every time is the median of a few repeats (REPEATS, SWEEP_REPEATS); the steady solve is repeated too (a cold start
+each time). Sizes: N unknowns of (7), nnz of the matrix, fill = nnz(L + U) / nnz(matrix) (mean over SPLIT).
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from contextlib import nullcontext
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import numpy as np  # noqa: E402
+import scipy.sparse.linalg as spla  # noqa: E402
+
+from core.eigenmodes import blas_threads  # noqa: E402
+from core.geometry import load_airfoil  # noqa: E402
+from core.grid import make_ogrid  # noqa: E402
+from core.steady import solve_steady  # noqa: E402
+from core.unsteady import MOTIONS, frequency_response, linearise  # noqa: E402
+
+CASES = [("subsonic", 0.5, 0.0), ("transonic", 0.8, 0.0)]
+GRIDS = [(129, 51), (257, 101)]
+SPLIT = np.linspace(0.0, 2.0, 5)  # the frequencies of the per-frequency split (the span of the sweep)
+SWEEP = np.linspace(0.0, 2.0, 41)
+REPEATS = 3  # per-frequency parts, at each frequency of SPLIT
+SWEEP_REPEATS = 3  # steady solve, linearise, sweep
+PERMC = "MMD_AT_PLUS_A"  # as core.unsteady.frequency_response
+
+
+def median_time(fn, repeats: int) -> tuple[float, object]:
+    """Median wall time of ``repeats`` calls of fn, and the last call's value."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        value = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), value
+
+
+def per_frequency(ops, w: float) -> dict:
+    """Median times (s) of the parts of one direct solve at w, both motions, as frequency_response does it."""
+    t_matrix, K = median_time(lambda: ops.matrix(w), REPEATS)
+    t_lu, lu = median_time(lambda: spla.splu(K, permc_spec=PERMC), REPEATS)
+    t_solve, v = median_time(lambda: {m: lu.solve(ops.rhs(m, w)) for m in MOTIONS}, REPEATS)
+    t_loads, _ = median_time(lambda: {m: ops.loads(m, w, v[m]) for m in MOTIONS}, REPEATS)
+    return {"matrix": t_matrix, "lu": t_lu, "solve": t_solve, "loads": t_loads, "nnz": K.nnz,
+            "fill": (lu.L.nnz + lu.U.nnz) / K.nnz}
+
+
+def mean_split(ops) -> dict:
+    """per_frequency averaged over the SPLIT frequencies."""
+    splits = [per_frequency(ops, w) for w in SPLIT]
+    return {key: statistics.fmean(f[key] for f in splits) for key in splits[0]}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="skip the 257x101 grid")
+    parser.add_argument("--threaded", action="store_true",
+                        help="leave OpenBLAS threading as it is (default: one thread, as eigenfoil response)")
+    args = parser.parse_args(argv)
+    grids = GRIDS[:1] if args.quick else GRIDS
+    foil = load_airfoil("naca0012")
+
+    print(f"NACA 0012, alpha 0, direct frequency response; medians of {REPEATS} (per-frequency parts) and "
+          f"{SWEEP_REPEATS} (steady, linearise, sweep) repeats; BLAS {'threaded' if args.threaded else '1 thread'}")
+    print(f"per frequency: mean over omega_bar = {', '.join(f'{w:g}' for w in SPLIT)}, both motions; sweep: "
+          f"{SWEEP.size} frequencies {SWEEP[0]:g}..{SWEEP[-1]:g}, both motions; times in s unless ms")
+    header = (f"{'case':<9} {'M':>4} {'grid':>8} {'N':>6} {'nnz':>7} {'fill':>5} {'steady':>7} {'linear.':>7} "
+              f"{'mat ms':>7} {'LU ms':>7} {'sol ms':>7} {'load ms':>7} {'sum ms':>7} {'sweep':>7} "
+              f"{'sw/41LU':>7}")
+    print(header)
+    print("-" * len(header), flush=True)
+    with nullcontext() if args.threaded else blas_threads(1):
+        for ni, nj in grids:
+            grid = make_ogrid(foil, ni, nj, 10.0)
+            for name, mach, alpha in CASES:
+                t_steady, flow = median_time(lambda: solve_steady(grid, mach, alpha), SWEEP_REPEATS)
+                t_lin, ops = median_time(lambda: linearise(flow), SWEEP_REPEATS)
+                f = mean_split(ops)
+                t_sweep, _ = median_time(lambda: frequency_response(ops, SWEEP), SWEEP_REPEATS)
+                parts = f["matrix"] + f["lu"] + f["solve"] + f["loads"]
+                ms = [1e3 * t for t in (f["matrix"], f["lu"], f["solve"], f["loads"], parts)]
+                print(f"{name:<9} {mach:>4} {f'{ni}x{nj}':>8} {ops.size:>6} {round(f['nnz']):>7} {f['fill']:>5.1f} "
+                      f"{t_steady:>7.2f} {t_lin:>7.2f} " + " ".join(f"{t:>7.1f}" for t in ms) +
+                      f" {t_sweep:>7.2f} {t_sweep / (SWEEP.size * f['lu']):>7.2f}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
