@@ -21,11 +21,6 @@ where the wake cut meets the circle (the steady circulation; in unsteady flow th
   (= M/(1+M) downstream, M/(1-M) upstream, M/beta abeam), rho measured from the centre of the circle. It enters
   only the unsteady operator A1 and lets acoustic waves leave the domain instead of reflecting off a fixed wall;
   the wake leaves it through :class:`WakeSheet`.
-* In unsteady flow the Robin coefficient turns from ``1/r`` (the steady doublet) towards ``1/(2 rho)`` (outgoing
-  cylindrical waves) through a first-order filter: the term is ``kappa0 (d - psi/2)`` with an auxiliary unknown per
-  ring node, ``(j w + w_c) psi = j w d``, ``w_c = 0.8 beta / (M rho)`` (k0 rho = 0.8). With the absorbing term this
-  reproduces the exact impedance ``k0 H0(k0 rho)/H1(k0 rho) - 1/rho`` of the outgoing dipole (lift) mode to a few
-  per cent at every k0 rho, while keeping equation (7) quadratic in w (psi is one more linear unknown).
 
 At steady state (d/dt = 0) the condition is the steady far field, so the steady Jacobian is exactly the A0 of the
 linearised unsteady system. Free-stream flow is reproduced exactly (the normals are those of the polygonal boundary).
@@ -42,7 +37,6 @@ from .grid import OGrid
 
 __all__ = ["FarField", "far_field", "edge_residual", "WakeSheet", "wake_sheet"]
 
-FILTER_CORNER = 0.8  # k0 rho at which the Robin term of the far field turns from 1/r to 1/(2 rho)
 _G = np.array([0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0)])  # 2-point Gauss on [0, 1], weights 1/2
 
 
@@ -62,7 +56,6 @@ class FarField:
     mass1: np.ndarray  # (ni-1, 2, 2) int kappa1 N_a N_b ds per edge
     flux_inf: np.ndarray  # (ni-1, 2) int N_a dPhi_inf/dn ds
     flux_h: np.ndarray  # (ni-1, 2) int N_a dh/dn ds
-    omega_c: np.ndarray  # (ni,) corner frequency of the Robin-term filter (unsteady only, see the module docstring)
 
     @property
     def edges(self) -> np.ndarray:
@@ -117,26 +110,17 @@ def far_field(grid: OGrid, mach: float, alpha: float, centre: float = 0.25) -> F
         mass1 += (w * kappa1)[:, None, None] * nn
         flux_inf += (w * (ca * nx + sa * ny))[:, None] * na
         flux_h += (w * dh_dn)[:, None] * na
-    xsn, ysn = (xr - 0.5) * ca + yr * sa, -(xr - 0.5) * sa + yr * ca
-    omega_c = FILTER_CORNER * beta / (mach * np.sqrt((xsn / beta) ** 2 + ysn**2))
-    return FarField(ids, sign, phi_inf, h, mass0, mass1, flux_inf, flux_h, omega_c)
-
-
-def disturbance(ff: FarField, phi_ring, gamma_b, wake_pot=None):
-    """d = Phi - Phi_far at the ring nodes (without the free stream when called on perturbations)."""
-    d = phi_ring - gamma_b * ff.h
-    return d if wake_pot is None else d - wake_pot
+    return FarField(ids, sign, phi_inf, h, mass0, mass1, flux_inf, flux_h)
 
 
 def edge_residual(ff: FarField, phi_ring, gamma_b, wake_pot=None, wake_flux=None, phid_ring=None, gammad_b=None,
-                  waked_pot=None, aux=None) -> np.ndarray:
+                  waked_pot=None) -> np.ndarray:
     """Boundary-integral contribution of every edge to the rows of its two nodes, (ni-1, 2).
 
     ``phi_ring`` (ni,): the potential at the ring nodes (both sides of the cut, the jump included); ``gamma_b`` the
     circulation of the bound vortex (the steady Gamma; the trailing-edge jump g_0 in unsteady flow). Unsteady flow
     adds the potential ``wake_pot`` (ni,) and normal-flux integrals ``wake_flux`` (ni-1, 2) of the wake sheet
-    (:class:`WakeSheet`), the time derivatives (``*d``) for the absorbing term, and the filtered disturbance
-    ``aux`` (ni,) of the Robin term. Complex-step safe.
+    (:class:`WakeSheet`) and the time derivatives (``*d``) for the absorbing term. Complex-step safe.
     """
     e = ff.edges
     d = phi_ring - ff.phi_inf - gamma_b * ff.h
@@ -144,8 +128,6 @@ def edge_residual(ff: FarField, phi_ring, gamma_b, wake_pot=None, wake_flux=None
     if wake_pot is not None:
         d = d - wake_pot
         flux = flux + wake_flux
-    if aux is not None:
-        d = d - 0.5 * aux
     r = -flux + np.einsum("kab,kb->ka", ff.mass0, d[e])
     if phid_ring is not None:
         dd = phid_ring - gammad_b * ff.h

@@ -50,7 +50,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import elements
-from .far_field import FarField, WakeSheet, disturbance, edge_residual, far_field, wake_sheet
+from .far_field import FarField, WakeSheet, edge_residual, far_field, wake_sheet
 from .grid import blending
 from .steady import SteadyFlow, switch
 
@@ -61,6 +61,7 @@ __all__ = [
 
 MOTIONS = ("plunge", "pitch")
 _H = 1e-30  # complex step
+WAKE_GROWTH = 1.3  # spacing ratio of the wake continued beyond the grid (few unknowns: each adds a real eigenvalue -2/tau)
 
 
 @dataclass(frozen=True)
@@ -111,18 +112,7 @@ class UnsteadySystem:
 
     @property
     def size(self) -> int:
-        return self.n + self.wake.m + self.ff.ids.size - 1
-
-    @property
-    def aux_start(self) -> int:
-        """First of the ring auxiliary unknowns psi (one per distinct ring node)."""
         return self.n + self.wake.m
-
-    def ring_aux(self, V):
-        na = self.aux_start
-        idx = np.arange(self.ff.ids.size)
-        idx[-1] = 0
-        return V[na + idx]
 
     @property
     def disc(self):
@@ -136,7 +126,7 @@ class UnsteadySystem:
     def mean_state(self) -> np.ndarray:
         """Vbar in the unsteady unknowns (every wake jump equal to the circulation)."""
         U = self.steady.U
-        return np.concatenate([U[: self.n], np.full(self.wake.m, U[self.n]), np.zeros(self.ff.ids.size - 1)])
+        return np.concatenate([U[: self.n], np.full(self.wake.m, U[self.n])])
 
     def element_values(self, V) -> np.ndarray:
         d = self.disc
@@ -211,15 +201,11 @@ class UnsteadySystem:
         go, god = V[n + self.nj - 1], Vd[n + self.nj - 1]
         ring = V[ff.ids] + ff.sign * go
         ringd = Vd[ff.ids] + ff.sign * god
-        na = self.aux_start
-        g, gd = V[n:na], Vd[n:na]
-        aux, auxd = self.ring_aux(V), self.ring_aux(Vd)
-        r_ff = edge_residual(ff, ring, V[n], wk.W @ g, wk.flux @ g, ringd, Vd[n], wk.W @ gd, aux)
+        g, gd = V[n:], Vd[n:]
+        r_ff = edge_residual(ff, ring, V[n], wk.W @ g, wk.flux @ g, ringd, Vd[n], wk.W @ gd)
         np.add.at(out, ff.ids[ff.edges].ravel(), r_ff.ravel())
-        dd = disturbance(ff, ringd, Vd[n], wk.W @ gd)
-        out[na:] = (ff.omega_c * aux + auxd - dd)[:-1]
         out[n] = self._kutta(own)
-        out[n + 1 : na] = (g[1:] - g[:-1]) + 0.5 * self.tau * (gd[1:] + gd[:-1])
+        out[n + 1 :] = (g[1:] - g[:-1]) + 0.5 * self.tau * (gd[1:] + gd[:-1])
         return out
 
     def _kutta(self, own):
@@ -282,14 +268,14 @@ def _wake_convection_times(steady: SteadyFlow, min_speed: float = 0.05) -> np.nd
     return ds / speed
 
 
-def make_system(steady: SteadyFlow, wake_length: float = 1000.0) -> UnsteadySystem:
+def make_system(steady: SteadyFlow, wake_length: float = 1000.0, wake_growth: float = WAKE_GROWTH) -> UnsteadySystem:
     """The discrete unsteady system about ``steady``; the wake is continued ``wake_length`` chords beyond the grid
     (:class:`core.far_field.WakeSheet`), convected there at the free-stream speed."""
     disc = steady.disc
     g = disc.grid
     jloc = g.elements % g.nj
     st = steady.state
-    wk = wake_sheet(g, steady.mach, wake_length)
+    wk = wake_sheet(g, steady.mach, wake_length, wake_growth)
     tau = np.concatenate([_wake_convection_times(steady), wk.segment_lengths[g.nj - 1 :]])
     return UnsteadySystem(
         steady=steady, n=disc.n, nj=g.nj, jloc=jloc, up=st.up, ff=far_field(g, steady.mach, steady.flow.alpha),
@@ -374,12 +360,12 @@ def _assemble(sys: UnsteadySystem, blocks, elem_rows, elem_cols_elem):
 
 
 def linearise(steady: SteadyFlow, axis: float = 0.25, blend_inner: float = 1.0, blend_outer: float | None = None,
-              wake_length: float = 1000.0):
+              wake_length: float = 1000.0, wake_growth: float = None):
     """The operators of equation (7) about ``steady`` for plunge and for pitch about ``axis`` (chords)."""
     t0 = time.perf_counter()
     if not np.isfinite(axis):
         raise ValueError(f"pitch axis must be a finite number of chords, got {axis}")
-    sys = make_system(steady, wake_length)
+    sys = make_system(steady, wake_length, WAKE_GROWTH if wake_growth is None else wake_growth)
     d, n, N = sys.disc, sys.n, sys.size
     g = d.grid
     X = (g.x, g.y)
@@ -420,20 +406,6 @@ def linearise(steady: SteadyFlow, axis: float = 0.25, blend_inner: float = 1.0, 
         triplets[which].append((rows_e.ravel(), np.full(e.size, n), c0.ravel()))
         cw = -np.einsum("kab,kbm->kam", mass, wk.W[e]) - (wk.flux if which == 0 else 0.0)
         triplets[which].append((np.repeat(rows_e.ravel(), wk.m), np.tile(wake_cols, e.size), cw.ravel()))
-    # ... the filtered Robin term (A0) and the filter rows (w_c psi in A0; psi - d in A1)
-    na = sys.aux_start
-    aux_idx = np.arange(ff.ids.size)
-    aux_idx[-1] = 0
-    aux_e = na + aux_idx[e]
-    triplets[0].append((np.repeat(rows_e[:, :, None], 2, axis=2).ravel(),
-                        np.repeat(aux_e[:, None, :], 2, axis=1).ravel(), (-0.5 * ff.mass0).ravel()))
-    i = np.arange(ff.ids.size - 1)
-    triplets[0].append((na + i, na + i, ff.omega_c[i]))
-    triplets[1].append((na + i, na + i, np.ones(i.size)))
-    triplets[1].append((na + i, ff.ids[i], -np.ones(i.size)))
-    triplets[1].append((na + i, np.full(i.size, go), -ff.sign[i]))
-    triplets[1].append((na + i, np.full(i.size, n), ff.h[i]))
-    triplets[1].append((np.repeat(na + i, wk.m), np.tile(wake_cols, i.size), wk.W[i].ravel()))
 
     # Kutta row: complex step on the two trailing-edge elements' values
     eu, el = d.kutta_elems
