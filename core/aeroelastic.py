@@ -1,0 +1,446 @@
+"""Aeroelastic reduced-order model of the typical section, equations (24)-(27): root locus and flutter point.
+
+Coupling (derived in core/rom/model.py, "Coupling to a structure"; repeated here in the form used). The reduced
+aerodynamics of a :class:`core.rom.FrequencyModel` with inputs xi = [h/c, alpha] (plunge of the elastic axis,
+positive down; pitch nose-up about the elastic axis x_ea = (1 + a)/2) and outputs y = [c_l, c_m] (c_m about the
+elastic axis) are linear in the Laplace variable lam of aerodynamic time c/V with the state x = [z ; xi ; v],
+v = lam xi (``FrequencyModel.aero_rows``). The structure (24), in tau = omega_alpha t with d/dt = (2/u_bar) d/dtau,
+divided by (u_bar/2)^2 is lam^2 M_s xi + (2/u_bar)^2 K_s xi = g S y, g = 2/(pi mu), S = diag(-1, 1). Together (27):
+
+    P(u_bar) x = lam R x,   P = P0 - (2/u_bar)^2 Kx,   order k + 4,
+
+where only the stiffness block Kx (K_s in the structural rows, xi columns) depends on u_bar. A mode behaves like
+e^{lam t} = e^{lam_tau tau} with lam_tau = (u_bar/2) lam: Im lam_tau = omega/omega_alpha, Re lam_tau its damping
+rate per structural time unit. At u_bar -> 0 the structural eigenvalues tend to the wind-off frequencies
++-j omega_i/omega_alpha (:meth:`TypicalSection.wind_off_frequencies`) and the aerodynamic ones to
+lam_tau = (u_bar/2) lam_i -> 0 (lam_i the Ritz values of the model, :attr:`FrequencyModel.info` 'ritz').
+
+Flutter: the lowest u_bar at which a branch crosses from Re lam_tau < 0 to Re lam_tau >= 0 with
+Im lam_tau >= 0 (the reduced-order model with a complex shift in the upper half-plane represents the
+positive-frequency half of the real system; its lower half-plane branches are not the conjugates and are not used
+for the flutter search). The crossing is bracketed on the sampled root locus and bisected to ``tol`` in u_bar.
+
+Hysteretic structural damping (g_h, g_alpha of TypicalSection) is defined for harmonic motion only and is used by the
+V-g method; the root locus needs an undamped section.
+
+The V-g method (31) is the cross-check: :func:`vg_from_direct` (frequency response of the full linearised system, one
+sparse LU per frequency) and :func:`vg_from_rom` (the same reduced-order model evaluated at lam = j omega_bar); both
+refine the g = 0 crossing with Brent's method on further evaluations.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+from scipy.optimize import brentq, linear_sum_assignment
+
+from .typical_section import (TypicalSection, VgResult, _vg_sampled, _z_to_vg, qhat_from_coefficients,
+                              transfer_pitch_axis, vg_eigenvalues)
+
+__all__ = ["AeroelasticModel", "RootLocus", "FlutterPoint", "aeroelastic_model", "root_locus", "find_flutter",
+           "vg_from_direct", "vg_from_rom", "rom_inputs", "qhat_direct", "qhat_rom", "no_flutter_message",
+           "AXIS_TOL"]
+
+#: How far (chords) the linearisation's pitch axis may be from the section's elastic axis.
+AXIS_TOL = 1e-9
+#: Default upper end of the flutter search, in units of sqrt(mu): u_bar_max = U_HI_PER_SQRT_MU sqrt(mu).
+U_HI_PER_SQRT_MU = 4.0
+#: Eigenvalues of the coupled pencil beyond this modulus (aerodynamic units) are the infinite ones of a singular R.
+_INF = 1e10
+
+
+def rom_inputs(ops):
+    """The right-hand sides b (3, n, 2) and feedthrough d = (d0, d1, None) of plunge and pitch for arnoldi_rom."""
+    b = np.stack([ops.b["plunge"], ops.b["pitch"]], -1)
+    d = (np.stack([ops.d["plunge"][0], ops.d["pitch"][0]], 1),
+         np.stack([ops.d["plunge"][1], ops.d["pitch"][1]], 1), None)
+    return b, d
+
+
+def no_flutter_message(u_hi: float) -> str:
+    return f"no flutter below u_bar = {u_hi:.4g}"
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# The coupled model
+# ----------------------------------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class AeroelasticModel:
+    """P(u_bar) x = lam R x with P = P0 - (2/u_bar)^2 Kx, x = [z (k) ; xi (2) ; v (2)], lam in aerodynamic units.
+
+    section: the TypicalSection; axis: the elastic axis (chords) about which the model's pitch and c_m are taken;
+    n_aero: k reduced aerodynamic states; n_finite: number of finite eigenvalues of the pencil (k + 4 less the
+    infinite ones of a singular R); shift: the model's complex shift; ritz: the aerodynamic model's poles.
+    """
+
+    P0: np.ndarray
+    Kx: np.ndarray
+    R: np.ndarray
+    section: TypicalSection
+    axis: float
+    n_aero: int
+    n_finite: int
+    shift: complex
+    ritz: np.ndarray = field(repr=False)
+
+    @property
+    def order(self) -> int:
+        return self.P0.shape[0]
+
+    def P(self, u_bar: float) -> np.ndarray:
+        return self.P0 - (2.0 / u_bar) ** 2 * self.Kx
+
+    def eigen(self, u_bar: float, vectors: bool = False):
+        """Finite eigenvalues lam_tau = (u_bar/2) lam at u_bar (n_finite,), and the [h/c, alpha] parts of their
+        right eigenvectors (2, n_finite) if ``vectors``."""
+        if not (np.isfinite(u_bar) and u_bar > 0):
+            raise ValueError(f"reduced velocity must be a finite number > 0, got {u_bar}")
+        if vectors:
+            lam, X = sla.eig(self.P(u_bar), self.R, right=True, check_finite=False)
+        else:
+            lam = sla.eig(self.P(u_bar), self.R, right=False, check_finite=False)
+        lam = np.where(np.isfinite(lam), lam, _INF * 10)
+        keep = np.argsort(np.abs(lam), kind="stable")[: self.n_finite]
+        lt = 0.5 * u_bar * lam[keep]
+        if not vectors:
+            return lt
+        k = self.n_aero
+        return lt, X[k:k + 2, keep]
+
+
+def aeroelastic_model(rom, section: TypicalSection, axis: float) -> AeroelasticModel:
+    """The (k + 4) coupled problem (27) of a reduced-order model (inputs [plunge, pitch], outputs [c_l, c_m] about
+    ``axis``) and a typical section whose elastic axis is ``axis`` (chords from the leading edge)."""
+    if not isinstance(section, TypicalSection):
+        raise TypeError("section must be a TypicalSection")
+    if section.damping_h != 0.0 or section.damping_alpha != 0.0:
+        raise ValueError("the root locus needs an undamped section: hysteretic structural damping is defined for "
+                         "harmonic motion only (use the V-g method)")
+    if not np.isfinite(axis) or abs(axis - section.elastic_axis) > AXIS_TOL:
+        raise ValueError(f"the aerodynamic model's pitch axis x = {axis:g} is not the section's elastic axis "
+                         f"(1 + a)/2 = {section.elastic_axis:g}: linearise about the elastic axis")
+    if rom.n_inputs != 2 or rom.n_outputs != 2:
+        raise ValueError(f"the model needs inputs [plunge, pitch] and outputs [c_l, c_m], got {rom.n_inputs} inputs "
+                         f"and {rom.n_outputs} outputs")
+    ar = rom.aero_rows()
+    k = rom.n_states
+    N = k + 4
+    g = 2.0 / (np.pi * section.mu)
+    S = np.diag([-1.0, 1.0])
+    Ms, Ks = section.mass_matrix, section.stiffness_matrix
+    P0 = np.zeros((N, N), complex)
+    R = np.zeros((N, N), complex)
+    Kx = np.zeros((N, N))
+    P0[:k] = ar.P
+    R[:k] = ar.R
+    P0[k:k + 2, k + 2:] = np.eye(2)  # v = lam xi
+    R[k:k + 2, k:k + 2] = np.eye(2)
+    P0[k + 2:] = g * (S @ ar.Cy)  # lam M_s v + (2/u)^2 K_s xi = g S (Cy x + lam Cy_lam x)
+    R[k + 2:] = -g * (S @ ar.Cy_lam)
+    R[k + 2:, k + 2:] += Ms
+    Kx[k + 2:, k:k + 2] = Ks
+    # infinite eigenvalues: R is block upper triangular, singular exactly where E (H) or M_s + g S D2 is
+    nu = sla.eigvals(rom.E)
+    tiny = np.abs(nu) <= 1e-13 * max(1.0, float(np.max(np.abs(nu)))) if nu.size else np.zeros(0, bool)
+    Ys = R[k + 2:, k + 2:]
+    ny = int(np.sum(np.abs(np.linalg.eigvals(Ys)) <= 1e-13 * np.linalg.norm(Ys)))
+    n_finite = N - int(np.sum(tiny)) - ny
+    for a in (P0, R, Kx):
+        a.setflags(write=False)
+    ritz = np.asarray(rom.poles())
+    return AeroelasticModel(P0, Kx, R, section, float(axis), k, n_finite, complex(rom.shift), ritz)
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# Root locus and flutter
+# ----------------------------------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class FlutterPoint:
+    """Flutter onset: reduced_velocity u_bar = V/(b omega_alpha), speed_index u_bar/sqrt(mu), frequency_ratio
+    omega/omega_alpha, omega_bar = omega c/V = 2 frequency_ratio / u_bar, branch (index into RootLocus branches),
+    mode: complex aeroelastic eigenvector [h/c, alpha] of the fluttering branch, scaled to alpha = 1 (or h/c = 1 for a
+    pure plunge mode); structural: whether the branch starts at a wind-off structural mode; eigenvalue: lam_tau at
+    the crossing (Re ~ 0)."""
+
+    reduced_velocity: float
+    speed_index: float
+    frequency_ratio: float
+    omega_bar: float
+    branch: int
+    mode: np.ndarray
+    structural: bool = True
+    eigenvalue: complex = 0j
+
+    def to_json(self) -> dict:
+        return {"reduced_velocity": self.reduced_velocity, "speed_index": self.speed_index,
+                "frequency_ratio": self.frequency_ratio, "omega_bar": self.omega_bar, "branch": self.branch,
+                "structural": self.structural,
+                "mode": [[float(c.real), float(c.imag)] for c in self.mode]}
+
+
+@dataclass(frozen=True, eq=False)
+class RootLocus:
+    """Eigenvalues lam_tau (structural units, Im = omega/omega_alpha) of (27) against u_bar.
+
+    u_bar (nu,); eigenvalues (nu, nb) complex, column b = branch b tracked continuously (matched to a linear
+    prediction from the previous points, with extra sub-steps where the match is ambiguous); branch_is_structural
+    (nb,) True for the branches that start (u_bar -> 0) at the wind-off modes +-j omega_i/omega_alpha (the first two
+    of them at +j omega_i); flutter: FlutterPoint or None (then :attr:`message` says 'no flutter below u_bar = X');
+    searched: (u_lo, u_hi); unstable_at_start: branches with Re > 0 already at the first u_bar (not crossings: a
+    spurious unstable pole of the reduced-order model, say), listed so that they are never silently ignored.
+    """
+
+    u_bar: np.ndarray
+    eigenvalues: np.ndarray
+    branch_is_structural: np.ndarray
+    flutter: FlutterPoint | None
+    searched: tuple
+    unstable_at_start: tuple = ()
+    wind_off: np.ndarray = field(default=None, repr=False)
+
+    @property
+    def message(self) -> str:
+        if self.flutter is None:
+            return no_flutter_message(self.searched[1])
+        f = self.flutter
+        return (f"flutter at u_bar = {f.reduced_velocity:.5g} (speed index {f.speed_index:.5g}), "
+                f"omega/omega_alpha = {f.frequency_ratio:.4g}, omega_bar = {f.omega_bar:.4g}")
+
+    @property
+    def structural_branches(self) -> np.ndarray:
+        return np.flatnonzero(self.branch_is_structural)
+
+    def to_json(self, all_branches: bool = False) -> dict:
+        cols = np.arange(self.eigenvalues.shape[1]) if all_branches else self.structural_branches
+        ev = self.eigenvalues[:, cols]
+        return {"u_bar": self.u_bar.tolist(), "branches": cols.tolist(),
+                "structural": self.branch_is_structural[cols].tolist(),
+                "eigenvalues_re": ev.real.tolist(), "eigenvalues_im": ev.imag.tolist()}
+
+
+def _assign(prev_pred, cand):
+    """Permutation p with cand[p] closest to prev_pred (optimal assignment), and the ambiguity of each match."""
+    cost = np.abs(prev_pred[:, None] - cand[None, :])
+    r, c = linear_sum_assignment(cost)
+    perm = np.empty_like(c)
+    perm[r] = c
+    best = cost[np.arange(len(perm)), perm]
+    return perm, best, cost
+
+
+def _step_ok(prev, pred, best, cost, watch):
+    """A match is trusted when, for the watched branches, the chosen eigenvalue is much closer to the prediction than
+    any other candidate (or the move is small compared with the distance to the other branches)."""
+    for b in watch:
+        row = np.sort(cost[b])
+        second = row[1] if len(row) > 1 else np.inf
+        if best[b] > 0.3 * second and best[b] > 1e-10 * (1 + abs(pred[b])):
+            return False
+    return True
+
+
+def _track(model, u_from, lam_from, prev_from, u_targets, watch, max_halvings=8):
+    """Track all branches from (u_from, lam_from [, previous point]) through u_targets; returns (len(u_targets), nb)."""
+    out = np.empty((len(u_targets), len(lam_from)), complex)
+    u0, l0 = u_from, lam_from.copy()
+    hist = prev_from  # (u, lam) of the point before, for a linear prediction, or None
+    for i, ut in enumerate(u_targets):
+        u_cur, l_cur = u0, l0
+        while u_cur < ut:
+            h = ut - u_cur
+            for _ in range(max_halvings + 1):
+                un = u_cur + h
+                if hist is not None:
+                    pred = l_cur + (l_cur - hist[1]) * (un - u_cur) / (u_cur - hist[0])
+                else:
+                    pred = l_cur
+                cand = model.eigen(un)
+                perm, best, cost = _assign(pred, cand)
+                if _step_ok(l_cur, pred, best, cost, watch) or h < 1e-7 * ut:
+                    break
+                h *= 0.5
+            hist = (u_cur, l_cur)
+            u_cur, l_cur = un, cand[perm]
+        out[i] = l_cur
+        u0, l0 = u_cur, l_cur
+    return out
+
+
+def _start(model, u_first):
+    """Eigenvalues at a small u_bar where the structural modes are still essentially wind-off, with the structural
+    branches identified: those nearest +-j omega_i (positive frequencies first)."""
+    w = model.section.wind_off_frequencies()
+    targets = np.concatenate([1j * w, -1j * w])
+    u0 = min(0.05, 0.25 * u_first)
+    lam = model.eigen(u0)
+    cost = np.abs(targets[:, None] - lam[None, :])
+    r, c = linear_sum_assignment(cost)
+    struct = c[np.argsort(r)]  # struct[j] = index of the eigenvalue at targets[j]
+    rest = np.setdiff1d(np.arange(len(lam)), struct)
+    order = np.concatenate([struct, rest])
+    flags = np.zeros(len(lam), bool)
+    flags[: len(struct)] = True
+    return u0, lam[order], flags
+
+
+def _crossings(u, ev, candidates):
+    """(u_lo index i, branch b) where Re goes from < 0 to >= 0 between samples i and i+1 with Im >= 0 there."""
+    found = []
+    for b in candidates:
+        re = ev[:, b].real
+        for i in range(len(u) - 1):
+            if re[i] < 0.0 <= re[i + 1] and max(ev[i, b].imag, ev[i + 1, b].imag) >= 0.0:
+                t = re[i] / (re[i] - re[i + 1])
+                found.append((u[i] + t * (u[i + 1] - u[i]), i, b))
+                break
+    return sorted(found)
+
+
+def _bisect(model, u_a, l_a, u_b, l_b, tol):
+    """Bisect the sign change of Re lam_tau on one branch between (u_a, l_a) and (u_b, l_b) to |u_b - u_a| <= tol;
+    the branch is the eigenvalue nearest the linear interpolation of the bracket ends."""
+    while u_b - u_a > tol:
+        um = 0.5 * (u_a + u_b)
+        cand = model.eigen(um)
+        pred = l_a + (l_b - l_a) * (um - u_a) / (u_b - u_a)
+        lm = cand[np.argmin(np.abs(cand - pred))]
+        if lm.real < 0.0:
+            u_a, l_a = um, lm
+        else:
+            u_b, l_b = um, lm
+    # final point: linear interpolation of the root in the last bracket
+    t = l_a.real / (l_a.real - l_b.real) if l_a.real != l_b.real else 0.5
+    return u_a + t * (u_b - u_a), l_a + t * (l_b - l_a)
+
+
+def _flutter_point(model, u_star, lam_star, branch, structural):
+    lt, X = model.eigen(u_star, vectors=True)
+    j = int(np.argmin(np.abs(lt - lam_star)))
+    x = X[:, j]
+    mode = x / x[1] if abs(x[1]) > 1e-12 * np.linalg.norm(x) else x / x[0]
+    freq = float(lt[j].imag)
+    mu = model.section.mu
+    return FlutterPoint(float(u_star), float(u_star / np.sqrt(mu)), freq, float(2.0 * freq / u_star), int(branch),
+                        np.asarray(mode, complex), bool(structural), complex(lt[j]))
+
+
+def root_locus(model: AeroelasticModel, u_bar, tol: float = 1e-4, structural_only: bool = False) -> RootLocus:
+    """Root locus of (27) at increasing reduced velocities u_bar (> 0), branches tracked continuously, and the flutter
+    point: the lowest u_bar in [u_bar[0], u_bar[-1]] where a branch (with Im lam_tau >= 0; only the structural ones
+    if ``structural_only``) crosses into Re lam_tau >= 0, bisected to ``tol`` in u_bar."""
+    u = np.asarray(u_bar, float).ravel()
+    if u.size < 2 or not np.all(np.isfinite(u)) or np.any(u <= 0) or np.any(np.diff(u) <= 0):
+        raise ValueError("u_bar needs >= 2 finite, positive, increasing values")
+    if not (np.isfinite(tol) and tol > 0):
+        raise ValueError("tol must be > 0")
+    u0, lam0, flags = _start(model, u[0])
+    nstruct = int(flags.sum())
+    watch = np.arange(nstruct)
+    ev = _track(model, u0, lam0, None, u, watch)
+    cand = np.arange(nstruct) if structural_only else np.arange(ev.shape[1])
+    unstable0 = tuple(int(b) for b in cand if ev[0, b].real >= 0.0 and ev[0, b].imag >= 0.0)
+    cand = [b for b in cand if b not in unstable0]
+    flutter = None
+    for u_lin, i, b in _crossings(u, ev, cand):
+        us, ls = _bisect(model, u[i], ev[i, b], u[i + 1], ev[i + 1, b], tol)
+        fp = _flutter_point(model, us, ls, b, flags[b])
+        if flutter is None or fp.reduced_velocity < flutter.reduced_velocity:
+            flutter = fp
+        # crossings are sorted by their linear estimate; bisection can only move within [u_i, u_i+1]
+        if flutter is not None and u[i] > flutter.reduced_velocity:
+            break
+    return RootLocus(u, ev, flags, flutter, (float(u[0]), float(u[-1])), unstable0,
+                     model.section.wind_off_frequencies())
+
+
+def default_u_hi(section: TypicalSection) -> float:
+    return U_HI_PER_SQRT_MU * float(np.sqrt(section.mu))
+
+
+def find_flutter(model: AeroelasticModel, u_lo: float = 0.5, u_hi: float | None = None, tol: float = 1e-4,
+                 n: int = 200, structural_only: bool = False) -> FlutterPoint | None:
+    """The flutter point in [u_lo, u_hi] (root locus on n points, then bisection to tol), or None: then no branch
+    crosses below u_hi (:func:`no_flutter_message`). u_hi defaults to 4 sqrt(mu)."""
+    u_hi = default_u_hi(model.section) if u_hi is None else float(u_hi)
+    if not (np.isfinite(u_lo) and np.isfinite(u_hi) and 0 < u_lo < u_hi):
+        raise ValueError(f"need 0 < u_lo < u_hi, got u_lo = {u_lo}, u_hi = {u_hi}")
+    return root_locus(model, np.linspace(u_lo, u_hi, int(n)), tol, structural_only).flutter
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# V-g cross-checks
+# ----------------------------------------------------------------------------------------------------------------------
+
+def _qhat_from_pair(cl, cm, axis_from, axis_to):
+    """Qhat (31) from [c_l, c_m] of plunge (index 0) and pitch (index 1), moved to the elastic axis if needed."""
+    cl_h, cl_a, cm_h, cm_a = cl[..., 0], cl[..., 1], cm[..., 0], cm[..., 1]
+    if abs(axis_from - axis_to) > AXIS_TOL:
+        c = transfer_pitch_axis(cl_h, cl_a, cm_h, cm_a, axis_from, axis_to)
+        cl_h, cl_a, cm_h, cm_a = c["cl_h"], c["cl_alpha"], c["cm_h"], c["cm_alpha"]
+    return qhat_from_coefficients(cl_h, cl_a, cm_h, cm_a)
+
+
+def qhat_direct(ops, section: TypicalSection, omegas) -> np.ndarray:
+    """Qhat (n, 2, 2) of (31) from the direct frequency response of the linearised operators (any pitch axis)."""
+    from .unsteady import frequency_response
+
+    w = np.atleast_1d(np.asarray(omegas, float))
+    fr = frequency_response(ops, w)
+    cl = np.stack([fr["plunge"].cl, fr["pitch"].cl], -1)
+    cm = np.stack([fr["plunge"].cm, fr["pitch"].cm], -1)
+    return _qhat_from_pair(cl, cm, ops.axis, section.elastic_axis)
+
+
+def qhat_rom(rom, section: TypicalSection, omegas, axis: float) -> np.ndarray:
+    """Qhat (n, 2, 2) of (31) from a reduced-order model with inputs [plunge, pitch], outputs [c_l, c_m] about axis."""
+    w = np.atleast_1d(np.asarray(omegas, float))
+    Y = rom.outputs(w)  # (F, p, m)
+    return _qhat_from_pair(Y[:, 0, :], Y[:, 1, :], axis, section.elastic_axis)
+
+
+def _vg_refined(section, omegas, qfun, rtol=1e-7):
+    w = np.asarray(omegas, float).ravel()
+    coarse, i = _vg_sampled(section, w, qfun(w))
+    if not coarse.found:
+        return coarse
+    b = coarse.flutter_branch
+    wd = coarse.branch_omega_bar  # decreasing
+    w0, w1 = wd[i], wd[i + 1]
+    z0, z1 = coarse.branch_z[b, i], coarse.branch_z[b, i + 1]
+
+    def z_branch(x):
+        zz = vg_eigenvalues(section, [x], qfun(np.array([x])))[0]
+        pred = z0 + (x - w0) / (w1 - w0) * (z1 - z0)
+        return zz[np.argmin(abs(zz - pred))]
+
+    def g_of(x):
+        zb = z_branch(x)
+        return zb.imag / zb.real
+
+    if g_of(w0) * g_of(w1) > 0.0:
+        return coarse
+    w_star = brentq(g_of, w1, w0, xtol=rtol * w1 * 1e-3, rtol=rtol)
+    u_star, _, f_star = _z_to_vg(np.array([z_branch(w_star)]), w_star)
+    u_star, f_star = float(u_star[0]), float(f_star[0])
+    return VgResult(u_star, u_star / np.sqrt(section.mu), f_star, float(w_star), b, coarse.branch_omega_bar,
+                    coarse.branch_u_bar, coarse.branch_g, coarse.branch_frequency_ratio, coarse.branch_z)
+
+
+def vg_from_direct(ops, section: TypicalSection, omegas, refine: bool = True) -> VgResult:
+    """V-g flutter (31) from the direct frequency response of ``ops`` (core.unsteady.LinearOperators, pitch about any
+    axis: the coefficients are moved to the elastic axis) sampled at ``omegas`` (omega_bar > 0, dense enough to track
+    the two branches), reusing core.typical_section.vg_flutter; with ``refine`` the g = 0 crossing is then solved by
+    Brent's method with further direct solves. Returns a VgResult."""
+    if refine:
+        return _vg_refined(section, omegas, lambda w: qhat_direct(ops, section, w))
+    from .typical_section import vg_flutter
+
+    return vg_flutter(section, omegas, qhat_direct(ops, section, omegas))
+
+
+def vg_from_rom(rom, section: TypicalSection, omegas, axis: float) -> VgResult:
+    """V-g flutter (31) with the aerodynamics of a reduced-order model (refined by Brent's method)."""
+    return _vg_refined(section, omegas, lambda w: qhat_rom(rom, section, w, axis))

@@ -1,0 +1,130 @@
+"""One aeroelastic case end to end: steady flow, linearised operators about the elastic axis, Arnoldi-Ritz
+reduced-order model, coupled typical section (27), root locus and flutter point.
+
+    case = run_case("naca64a010", 0.75, 1.0)           # Isogai case A, 129x51 grid, 73 states, s = 0.5 + 0.5j
+    case.flutter.speed_index, case.locus.eigenvalues, case.timings
+
+``progress(stage, fraction)`` (optional) is called as the case advances: stage one of STAGES, fraction in [0, 1]
+(each stage reports 0.0 when it starts and 1.0 when it ends, with intermediate values where the stage knows them:
+Newton steps are not predictable, the Arnoldi blocks and root-locus points are).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .aeroelastic import (AeroelasticModel, FlutterPoint, RootLocus, aeroelastic_model, default_u_hi, rom_inputs,
+                          root_locus)
+from .typical_section import PRESETS, TypicalSection
+
+__all__ = ["Case", "run_case", "resolve_section", "STAGES", "DEFAULT_SHIFT", "DEFAULT_STATES", "DEFAULT_U_POINTS"]
+
+STAGES = ("grid", "steady", "linearise", "rom", "locus")
+DEFAULT_SHIFT = 0.5 + 0.5j
+DEFAULT_STATES = 73
+DEFAULT_U_POINTS = 200
+DEFAULT_U_LO = 0.5
+
+
+@dataclass(frozen=True, eq=False)
+class Case:
+    """Everything one run_case computed. timings: seconds per stage (keys of STAGES) and 'total'."""
+
+    airfoil: str
+    mach: float
+    alpha: float
+    section: TypicalSection
+    steady: object = field(repr=False)  # core.steady.SteadyFlow
+    ops: object = field(repr=False)  # core.unsteady.LinearOperators (pitch about the elastic axis)
+    rom: object = field(repr=False)  # core.rom.FrequencyModel
+    model: AeroelasticModel = field(repr=False)
+    locus: RootLocus = field(repr=False)
+    flutter: FlutterPoint | None
+    timings: dict
+
+
+def resolve_section(section) -> TypicalSection:
+    """A TypicalSection from a preset name or a TypicalSection."""
+    if isinstance(section, TypicalSection):
+        return section
+    if isinstance(section, str):
+        try:
+            return PRESETS[section]
+        except KeyError:
+            raise ValueError(f"unknown structure {section!r}: presets are {', '.join(PRESETS)}") from None
+    raise TypeError("section must be a preset name or a TypicalSection")
+
+
+def _grid_shape(grid):
+    if isinstance(grid, str):
+        from .grid import parse_grid
+
+        return parse_grid(grid)
+    ni, nj = grid
+    return int(ni), int(nj)
+
+
+def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float = 10.0, section="isogai-a",
+             states: int = DEFAULT_STATES, shift=DEFAULT_SHIFT, u_bar=None, progress=None,
+             structural_only: bool = False, steady_options: dict | None = None) -> Case:
+    """Run the aeroelastic chain for an airfoil (name, file or core.geometry.Airfoil) at Mach ``mach`` and ``alpha``
+    degrees. section: preset name or TypicalSection; states: Arnoldi-Ritz model size; shift: its complex shift;
+    u_bar: reduced velocities of the root locus (default DEFAULT_U_POINTS points from 0.5 to 4 sqrt(mu)).
+
+    Raises ValueError for bad input (before any heavy work) and core.steady.ConvergenceError when the steady flow
+    does not converge."""
+    from .geometry import Airfoil, load_airfoil
+    from .grid import make_ogrid
+    from .rom import arnoldi_rom
+    from .steady import FlowCondition, solve_steady
+    from .unsteady import linearise
+
+    sec = resolve_section(section)
+    if sec.damping_h or sec.damping_alpha:
+        raise ValueError("the root locus needs an undamped section (hysteretic damping: use the V-g method)")
+    FlowCondition(mach, alpha)  # checks M and alpha
+    ni, nj = _grid_shape(grid)
+    states = int(states)
+    if states < 6:
+        raise ValueError(f"states must be >= 6 (one Arnoldi block of plunge and pitch), got {states}")
+    shift = complex(shift)
+    if not np.isfinite(shift):
+        raise ValueError("shift must be finite")
+    if u_bar is None:
+        u = np.linspace(DEFAULT_U_LO, default_u_hi(sec), DEFAULT_U_POINTS)
+    else:
+        u = np.asarray(u_bar, float).ravel()
+        if u.size < 2 or not np.all(np.isfinite(u)) or np.any(u <= 0) or np.any(np.diff(u) <= 0):
+            raise ValueError("u_bar needs >= 2 finite, positive, increasing values")
+    report = progress if progress is not None else (lambda stage, fraction: None)
+    timings = {}
+    t_all = time.perf_counter()
+
+    def stage(name, fn):
+        report(name, 0.0)
+        t0 = time.perf_counter()
+        out = fn()
+        timings[name] = time.perf_counter() - t0
+        report(name, 1.0)
+        return out
+
+    foil = airfoil if isinstance(airfoil, Airfoil) else load_airfoil(str(airfoil))
+    g = stage("grid", lambda: make_ogrid(foil, ni, nj, radius))
+    flow = stage("steady", lambda: solve_steady(g, mach, alpha, **(steady_options or {})))
+    axis = sec.elastic_axis
+    ops = stage("linearise", lambda: linearise(flow, axis))
+    b, d = rom_inputs(ops)
+    rom = stage("rom", lambda: arnoldi_rom((ops.A0, ops.A1, ops.A2), b, states, shift=shift, T=ops.T0, T1=ops.T1,
+                                           d=d, input_names=("plunge", "pitch"), output_names=("cl", "cm"),
+                                           callback=lambda f, k: report("rom", f / k)))
+
+    def locus():
+        model = aeroelastic_model(rom, sec, axis)
+        return model, root_locus(model, u, structural_only=structural_only)
+
+    model, loc = stage("locus", locus)
+    timings["total"] = time.perf_counter() - t_all
+    return Case(getattr(foil, "name", str(airfoil)), float(mach), float(alpha), sec, flow, ops, rom, model, loc,
+                loc.flutter, timings)
