@@ -9,6 +9,10 @@ Subcommands:
   (:func:`core.unsteady.linearise`) and prints the frequency response c_l(omega), c_m(omega) of the motion
   (:func:`core.unsteady.frequency_response`, one sparse LU per frequency). SPEC is ``start:stop:count`` (inclusive,
   like numpy.linspace) or a comma list ``0.1,0.5,1`` of reduced frequencies omega_bar = omega c / V >= 0.
+  ``--method eigen|arnoldi [--shift RE,IM] [--states K] [--corrections NC] [--circle ..|--box ..]`` uses a
+  reduced-order model instead (core.aero_rom; JSON adds build_seconds, states, shift; see explorer/rom_cli.py).
+* ``eigenfoil eigen --airfoil A --mach M --alpha DEG [--shift RE,IM] (--circle CX,CY,R | --box X0,X1,Y0,Y1 |
+  --count N) [--json]``: eigenvalues of the linearised unsteady flow in a region, with residuals (explorer/rom_cli.py).
 
 Exit codes: 0 success; 2 bad input or usage (one line ``eigenfoil: error: ...`` on stderr, nothing on stdout);
 3 Newton's method did not converge (one line naming the last residual and what to try); 130 interrupted.
@@ -29,6 +33,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence, TextIO
+
+from explorer import rom_cli
 
 PROG = "eigenfoil"
 
@@ -112,8 +118,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "comma list (e.g. 0.1,0.5,1)")
     rs.add_argument("--json", action="store_true",
                     help="print one JSON object (the response, its timings and the case) on stdout")
-    # --method eigen|arnoldi will choose among RESPONSE_METHODS; until then every response is the direct one
-    rs.set_defaults(func=cmd_response, method="direct")
+    rom_cli.add_response_options(rs, RESPONSE_METHODS)
+    rs.set_defaults(func=cmd_response)
+    rom_cli.add_eigen_parser(sub, _add_case_arguments)
     return parser
 
 
@@ -414,9 +421,12 @@ def _direct_response(ops, omega, motion: str, progress):
     return frequency_response(ops, omega, motions=(motion,), progress=progress)[motion]
 
 
-#: How ``response`` solves (7): name (the future ``--method`` choice) -> function(ops, omega, motion, progress)
-#: returning a core.unsteady.FrequencyResponse; progress(k, n) is None or is called after each frequency.
-RESPONSE_METHODS = {"direct": _direct_response}
+#: How ``response`` solves (7): name (the ``--method`` choice) -> function(ops, omega, motion, progress, **options)
+#: returning a core.unsteady.FrequencyResponse; progress(k, n) is None or is called after each frequency; options
+#: from rom_cli.response_options (none for direct).
+RESPONSE_METHODS = {"direct": _direct_response,
+                    "eigen": lambda *a, **o: rom_cli.rom_response(*a, method="eigen", **o),
+                    "arnoldi": lambda *a, **o: rom_cli.rom_response(*a, method="arnoldi", **o)}
 
 
 def cmd_response(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
@@ -426,6 +436,7 @@ def cmd_response(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
     motion, axis = _motion(args)
     omega = parse_omega(args.omega)
     solve_response = RESPONSE_METHODS[args.method]
+    options = rom_cli.response_options(args)
     case = _case(args)
     # Single-threaded BLAS: the work is sparse LUs and many small dense products, which threaded OpenBLAS makes no
     # faster on an idle machine and 10-100 times slower on a busy one (see core.eigenmodes.blas_threads).
@@ -434,7 +445,9 @@ def cmd_response(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
         if progress:
             progress.show(f"linearising about the steady flow ({flow.n_unknowns} steady unknowns)")
         ops = linearise(flow, axis)
-        response = solve_response(ops, omega, motion, progress.frequencies(omega) if progress else None)
+        with rom_cli.warnings_to(stderr):
+            response = solve_response(ops, omega, motion, progress.frequencies(omega) if progress else None,
+                                      **options)
     result = _plain({
         "airfoil": case.foil.name, "mach": flow.mach, "alpha": flow.alpha_deg, **response.to_json(),
         "steady_seconds": flow.seconds, "linearise_seconds": ops.seconds, "n_unknowns": ops.size,

@@ -1,0 +1,213 @@
+"""Reduced-order models of the airfoil's unsteady loads, built from the real linearised operators: one function for
+the command line, the flutter code and the viewer.
+
+    ops = linearise(steady, axis=0.25)
+    rom = build(ops, "arnoldi", shift=0.5 + 0.5j, states=73)              # block Arnoldi-Ritz, (14)-(23)
+    rom = build(ops, "eigen", region=circle(0, 0.5, 0.8), corrections=5)   # eigenmodes + static corrections, (10)-(13)
+    rom.coefficients(omega)      # (F, 2, 2): [c_l, c_m] x [plunge, pitch], complex, per unit motion
+    rom.response(omega)          # {motion: core.unsteady.FrequencyResponse}, as core.unsteady.frequency_response
+    rom.model                    # core.rom.FrequencyModel: the reduced matrices (descriptor(), aero_rows())
+
+Project conventions (../shared/spec/equations.md), fixed here once:
+
+* inputs, in this order: ``MOTIONS = ('plunge', 'pitch')`` -- plunge per unit h/c positive down, pitch per radian
+  nose-up about ``ops.axis``; outputs ``('cl', 'cm')`` -- c_l positive up, c_m nose-up about ``ops.axis``;
+* right-hand sides b (3, N, 2) = (b0, b1, b2) of (7) per motion (coefficients of 1, j w, w^2);
+* loads y = T0 v + j w T1 v + d0 + j w d1: T = ops.T0, T1 = ops.T1 (the rate term through the state's mu phi block),
+  feedthrough (d0, d1, 0) each (2 outputs, 2 motions);
+* w = omega_bar = omega c / V >= 0, time factor exp(+j w t); lam = j w is the Laplace variable of the pencil
+  Q(lam) = A0 + lam A1 - lam^2 A2 (core.eigenmodes).
+
+``build_seconds`` counts everything the model needs beyond the operators: the LU of Q(shift), the Krylov iterations
+(eigenvalues and both eigenvector sets, or the Arnoldi basis), the static corrections and the small matrices.
+A Krylov eigen-iteration that did not complete its region, or eigenpairs whose residual exceeds RESIDUAL_WARN, raise
+a ``KrylovWarning`` naming the eigenvalues concerned (never silent).
+"""
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .eigenmodes import Box, Circle, Count, QuadraticPencil, Spectrum, box, circle, count, eigenmodes
+from .rom import FrequencyModel, arnoldi_rom, eigenmode_rom
+from .unsteady import FrequencyResponse, LinearOperators, check_frequencies
+
+__all__ = ["MOTIONS", "OUTPUTS", "METHODS", "AeroROM", "RomResponse", "KrylovWarning", "rom_inputs", "pencil",
+           "spectrum", "arnoldi", "eigen", "build", "parse_region", "DEFAULT_SHIFT", "DEFAULT_STATES",
+           "DEFAULT_REGION", "DEFAULT_CORRECTIONS", "RESIDUAL_WARN"]
+
+MOTIONS = ("plunge", "pitch")
+OUTPUTS = ("cl", "cm")
+METHODS = ("eigen", "arnoldi")
+DEFAULT_SHIFT = 0.5 + 0.5j  # Arnoldi-Ritz, as in the paper
+DEFAULT_STATES = 73
+DEFAULT_REGION = circle(0.0, 0.5, 0.8)  # the paper's ROM1 (valid for 0 <= omega_bar <= 1)
+DEFAULT_CORRECTIONS = 5
+RESIDUAL_WARN = 1e-8  # relative residual (normwise backward error) above which an eigenpair is reported
+
+
+class KrylovWarning(UserWarning):
+    """A Krylov eigen-iteration did not complete its region, or some eigenpairs are inaccurate."""
+
+
+def rom_inputs(ops: LinearOperators):
+    """(b, T, T1, d) of the loads of ``ops`` in the order MOTIONS: b (3, N, 2); T, T1 (2, N); d = (d0, d1, None)."""
+    b = np.stack([ops.b[m] for m in MOTIONS], -1)
+    d = (np.stack([ops.d[m][0] for m in MOTIONS], 1), np.stack([ops.d[m][1] for m in MOTIONS], 1), None)
+    return b, ops.T0, ops.T1, d
+
+
+def pencil(ops: LinearOperators) -> QuadraticPencil:
+    """The quadratic pencil Q(lam) = A0 + lam A1 - lam^2 A2 of (7), lam = j omega_bar."""
+    return QuadraticPencil(ops.A0, ops.A1, ops.A2)
+
+
+def parse_region(kind: str, values) -> Circle | Box | Count:
+    """A region from its CLI form: 'circle' (cx, cy, r), 'box' (x0, x1, y0, y1) or 'count' (N). ValueError if empty."""
+    vals = [float(v) for v in np.atleast_1d(values)]
+    need = {"circle": 3, "box": 4, "count": 1}.get(kind)
+    if need is None:
+        raise ValueError(f"unknown region {kind!r}: circle, box or count")
+    if len(vals) != need:
+        raise ValueError(f"{kind} needs {need} number{'s' if need > 1 else ''}, got {len(vals)}")
+    if not all(np.isfinite(vals)):
+        raise ValueError(f"{kind} values must be finite numbers")
+    if kind == "circle":
+        if vals[2] <= 0:
+            raise ValueError(f"the circle is empty: radius must be > 0, got {vals[2]:g}")
+        return circle(*vals)
+    if kind == "box":
+        if not (vals[1] > vals[0] and vals[3] > vals[2]):
+            raise ValueError("the box is empty: it needs X0 < X1 and Y0 < Y1")
+        return box(*vals)
+    if vals[0] != int(vals[0]) or vals[0] < 1:
+        raise ValueError(f"count must be a positive integer, got {vals[0]:g}")
+    return count(int(vals[0]))
+
+
+def _warn_spectrum(spec: Spectrum, what: str) -> None:
+    bad = np.asarray(spec.residuals) > RESIDUAL_WARN
+    if spec.left_residuals is not None:
+        bad |= ~np.isfinite(np.asarray(spec.left_residuals)) | (np.asarray(spec.left_residuals) > RESIDUAL_WARN)
+    if not spec.complete or np.any(bad):
+        names = ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" for z in spec.eigenvalues[bad][:20]) or "none identified"
+        more = f" (and {int(bad.sum()) - 20} more)" if bad.sum() > 20 else ""
+        warnings.warn(f"{what}: Krylov eigen-iteration {'complete' if spec.complete else 'NOT complete'} "
+                      f"({spec.reason}); eigenpairs with residual > {RESIDUAL_WARN:g}: {names}{more}",
+                      KrylovWarning, stacklevel=3)
+
+
+def spectrum(ops: LinearOperators, region, shift=None, left: bool = True, **kwargs) -> Spectrum:
+    """Eigenvalues of the pencil of ``ops`` in ``region`` (Circle, Box, Count or an int), shift-invert Krylov about
+    ``shift`` (default the region's centre), with right and (if ``left``) left eigenvectors. Warns (KrylovWarning)
+    when the region is not complete or a residual exceeds RESIDUAL_WARN."""
+    spec = eigenmodes(pencil(ops), region=region, sigma=shift, left=left, **kwargs)
+    _warn_spectrum(spec, "eigenvalues")
+    return spec
+
+
+@dataclass(frozen=True)
+class RomResponse(FrequencyResponse):
+    """A FrequencyResponse from a reduced-order model; its JSON adds build_seconds, states (the model size) and the
+    shift [re, im]."""
+
+    build_seconds: float = 0.0
+    n_states: int = 0
+    shift: complex = 0j
+
+    def to_json(self) -> dict:
+        out = super().to_json()
+        out.update(build_seconds=self.build_seconds, states=self.n_states,
+                   shift=[float(self.shift.real), float(self.shift.imag)])
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class AeroROM:
+    """A reduced-order model of the loads of one linearised case (inputs MOTIONS, outputs OUTPUTS)."""
+
+    method: str  # 'eigen' | 'arnoldi'
+    model: FrequencyModel = field(repr=False)
+    axis: float
+    build_seconds: float
+    spectrum: Spectrum | None = field(default=None, repr=False)  # eigen: the modes used
+    options: dict = field(default_factory=dict)
+
+    @property
+    def states(self) -> int:
+        return self.model.n_states
+
+    @property
+    def shift(self) -> complex:
+        return self.model.shift
+
+    def coefficients(self, omega) -> np.ndarray:
+        """[c_l, c_m] x [plunge, pitch] at the reduced frequencies omega (F,): complex array (F, 2, 2)."""
+        return self.model.outputs(check_frequencies(omega))
+
+    def response(self, omega, motions=MOTIONS) -> dict:
+        """{motion: RomResponse} at the reduced frequencies omega, as core.unsteady.frequency_response returns."""
+        w = check_frequencies(omega)
+        idx = [MOTIONS.index(m) for m in motions]  # ValueError for an unknown motion
+        t0 = time.perf_counter()
+        y = self.model.outputs(w)
+        sec = time.perf_counter() - t0
+        return {m: RomResponse(m, self.axis, w, y[:, 0, i], y[:, 1, i], self.method, sec,
+                               build_seconds=self.build_seconds, n_states=self.states, shift=self.shift)
+                for m, i in zip(motions, idx)}
+
+
+def arnoldi(ops: LinearOperators, states: int = DEFAULT_STATES, shift=DEFAULT_SHIFT, callback=None) -> AeroROM:
+    """Block Arnoldi-Ritz model (14)-(23) with ``states`` states about the complex ``shift``, from the six starting
+    vectors (b0, b1, b2 of plunge and pitch)."""
+    states = int(states)
+    if states < 1:
+        raise ValueError(f"states must be >= 1, got {states}")
+    shift = complex(shift)
+    if not np.isfinite(shift):
+        raise ValueError("the shift must be a finite complex number")
+    t0 = time.perf_counter()
+    b, T, T1, d = rom_inputs(ops)
+    model = arnoldi_rom(pencil(ops), b, states, shift=shift, T=T, T1=T1, d=d, input_names=MOTIONS,
+                        output_names=OUTPUTS, callback=callback)
+    return AeroROM("arnoldi", model, ops.axis, time.perf_counter() - t0, None,
+                   {"states": states, "shift": shift})
+
+
+def eigen(ops: LinearOperators, region=DEFAULT_REGION, shift=None, corrections: int = DEFAULT_CORRECTIONS,
+          spec: Spectrum | None = None, **eig_kwargs) -> AeroROM:
+    """Eigenmode model (10)-(13), (28)-(30): every eigenmode in ``region`` (shift-invert Krylov about ``shift``,
+    default the region's centre) plus ``corrections`` static corrections. ``spec``: a Spectrum (with left vectors)
+    of these operators to reuse instead of computing one."""
+    corrections = int(corrections)
+    if corrections < 0:
+        raise ValueError(f"corrections must be >= 0, got {corrections}")
+    t0 = time.perf_counter()
+    P = pencil(ops)
+    if spec is None:
+        s = None if shift is None else complex(shift)
+        if s is not None and not np.isfinite(s):
+            raise ValueError("the shift must be a finite complex number")
+        sigma = region.default_sigma() if s is None else s
+        factor = P.factor(sigma)
+        spec = eigenmodes(P, region=region, sigma=sigma, factor=factor, left=True, **eig_kwargs)
+        _warn_spectrum(spec, "eigenmode model")
+    else:
+        factor = None
+    b, T, T1, d = rom_inputs(ops)
+    model = eigenmode_rom(P, b, spectrum=spec, n_corrections=corrections, T=T, T1=T1, d=d, factor=factor,
+                          input_names=MOTIONS, output_names=OUTPUTS)
+    return AeroROM("eigen", model, ops.axis, time.perf_counter() - t0, spec,
+                   {"region": spec.region, "shift": spec.sigma, "corrections": corrections, "modes": len(spec)})
+
+
+def build(ops: LinearOperators, method: str, **options) -> AeroROM:
+    """``arnoldi(ops, **options)`` or ``eigen(ops, **options)`` by name (METHODS)."""
+    if method == "arnoldi":
+        return arnoldi(ops, **options)
+    if method == "eigen":
+        return eigen(ops, **options)
+    raise ValueError(f"unknown reduced-order model {method!r}: choose {' or '.join(METHODS)}")
