@@ -121,6 +121,9 @@ def build_parser() -> argparse.ArgumentParser:
     rom_cli.add_response_options(rs, RESPONSE_METHODS)
     rs.set_defaults(func=cmd_response)
     rom_cli.add_eigen_parser(sub, _add_case_arguments)
+    from explorer import record_cli  # eigenfoil record / view: Rerun recordings (explorer/recording.py)
+
+    record_cli.add_subcommands(sub)
     return parser
 
 

@@ -1,0 +1,410 @@
+"""The ``eigenfoil record`` and ``eigenfoil view`` subcommands (Rerun recordings; logging in explorer/recording.py).
+
+* ``eigenfoil record --airfoil A --mach M --alpha DEG [--grid 129x51] [--radius 10] [--structure isogai-a]
+  [--states 73] [--shift 0.5,0.5] [--circle 0,0.5,0.8 | --box X0,X1,Y0,Y1 | --count N] [--sigma RE,IM] [--corrections 5] [--omega 0:2:41]
+  [--modes 6] [--phases 16] -o recordings/NAME.rrd [--serve [--port 9090] [--grpc-port 9876]]``
+  runs one aeroelastic case (core.case.run_case: steady flow, operators about the elastic axis, Arnoldi-Ritz
+  ROM, root locus, flutter), the eigenmodes in the region (core.eigenmodes.eigenmodes), an eigenmode ROM from them
+  and the direct frequency response, and records everything to NAME.rrd (written atomically). With --serve it also
+  streams each result (Newton steps, Krylov rounds, ...) to a Rerun web viewer on 127.0.0.1 as it is computed,
+  prints the viewer's address, and keeps serving after the file is saved until Ctrl-C.
+* ``eigenfoil view FILE.rrd [--port 9090] [--grpc-port 9876]`` serves the Rerun web viewer for a file on 127.0.0.1
+  (the rerun CLI shipped with rerun-sdk), prints the address and serves until Ctrl-C.
+
+Exit codes as the rest of the CLI: 0 ok, 2 bad input (one line on stderr, nothing written), 3 no convergence.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import signal
+import time
+from contextlib import contextmanager
+from typing import TextIO
+
+from . import cli, rom_cli
+from .cli import EXIT_OK, InputError, NoConvergence, _one_line
+
+DEFAULT_CIRCLE = (0.0, 0.5, 0.8)  # ROM1 of the paper: the eigenvalues within 0.8 of 0.5j
+DEFAULT_OMEGA = "0:2:41"
+DEFAULT_WEB_PORT = 9090
+DEFAULT_GRPC_PORT = 9876
+MAX_MODES = 64
+MAX_PHASES = 360
+
+
+def add_subcommands(sub) -> None:
+    """Register ``record`` (with ``record boundary`` when core provides a flutter boundary) and ``view``."""
+    rec = sub.add_parser(
+        "record",
+        help="record a case (flow, eigenmodes, responses, root locus) to a Rerun .rrd file",
+        description="Run one aeroelastic case and record its results to a Rerun recording (.rrd): grid, local Mach "
+        "number, surface Cp, Newton history, eigenvalues (with region and shift), eigenmode shapes, frequency "
+        "responses (direct against the eigenmode and Arnoldi-Ritz models), root locus and flutter point, and a "
+        "text panel with parameters, versions and timings. Open it with 'eigenfoil view FILE.rrd'.",
+        epilog="Exit codes: 0 ok, 2 bad input, 3 Newton's method did not converge.",
+    )
+    _add_record_arguments(rec, required=False)
+    rec.set_defaults(func=cmd_record)
+    kinds = rec.add_subparsers(dest="record_kind", metavar="[boundary]", required=False)
+    if _boundary_api() is not None:
+        bd = kinds.add_parser("boundary", help="record a flutter-boundary sweep over Mach numbers",
+                              description="Record a flutter-boundary sweep on a Mach timeline.")
+        _add_record_arguments(bd, required=False, boundary=True)
+        bd.set_defaults(func=cmd_record_boundary)
+
+    vw = sub.add_parser(
+        "view",
+        help="serve the Rerun web viewer for an .rrd file on 127.0.0.1",
+        description="Serve the Rerun web viewer (the rerun CLI shipped with rerun-sdk, offline) for a recording, "
+        "listening on 127.0.0.1 only, print its address and serve until Ctrl-C.",
+        epilog="Exit codes: 0 ok (stopped with Ctrl-C), 2 bad input.",
+    )
+    vw.add_argument("file", metavar="FILE.rrd", help="a Rerun recording")
+    _add_port_arguments(vw)
+    vw.set_defaults(func=cmd_view)
+
+
+def _boundary_api():
+    try:
+        from core import boundary  # noqa: F401  (issue 5)
+    except ImportError:
+        return None
+    return getattr(boundary, "flutter_boundary", None)
+
+
+def _add_port_arguments(p) -> None:
+    p.add_argument("--port", type=int, default=DEFAULT_WEB_PORT, metavar="W",
+                   help=f"web viewer port on 127.0.0.1 (default {DEFAULT_WEB_PORT})")
+    p.add_argument("--grpc-port", type=int, default=DEFAULT_GRPC_PORT, metavar="G",
+                   help=f"gRPC port of the viewer's data proxy on 127.0.0.1 (default {DEFAULT_GRPC_PORT})")
+
+
+def _add_record_arguments(p, required: bool, boundary: bool = False) -> None:
+    p.add_argument("--airfoil", metavar="NAME|FILE",
+                   help="naca0012 (any NACA 4-digit code), naca64a010, naca64a010-tr903, mbba3, or a coordinate file")
+    if not boundary:
+        p.add_argument("--mach", type=float, metavar="M", help="free-stream Mach number, 0 < M < 1")
+    p.add_argument("--alpha", type=float, metavar="DEG", help="angle of attack in degrees (positive nose-up)")
+    p.add_argument("--grid", default="129x51", metavar="NIxNJ", help="O-grid nodes around x outward (default 129x51)")
+    p.add_argument("--radius", type=float, default=10.0, metavar="R", help="outer radius in chords (default 10)")
+    p.add_argument("--max-iter", type=int, default=None, metavar="N", help="Newton steps per continuation stage")
+    p.add_argument("--structure", default="isogai-a", metavar="PRESET",
+                   help="typical-section preset: isogai-a (default, the paper's) or theodorsen-check")
+    p.add_argument("--states", type=int, default=None, metavar="K",
+                   help="Arnoldi-Ritz model size (default core.case.DEFAULT_STATES, 73)")
+    p.add_argument("--shift", default=None, metavar="RE,IM",
+                   help="complex shift of the Arnoldi-Ritz model (default 0.5,0.5; --shift=-0.2,1 when RE is negative)")
+    if not boundary:
+        rom_cli._add_region_arguments(p, required=False, with_count=True)
+        p.add_argument("--sigma", default=None, metavar="RE,IM",
+                       help="shift of the eigenvalue search and of the eigenmode ROM (default: the centre of the "
+                       "circle or box, 0 for --count); without a region: --circle 0,0.5,0.8 (the paper's ROM1)")
+        p.add_argument("--corrections", type=int, default=5, metavar="NC",
+                       help="static corrections of the eigenmode ROM (default 5)")
+        p.add_argument("--omega", default=DEFAULT_OMEGA, metavar="SPEC",
+                       help=f"reduced frequencies of the responses, start:stop:count or a list (default {DEFAULT_OMEGA})")
+        p.add_argument("--modes", type=int, default=6, metavar="N",
+                       help="eigenmodes recorded, nearest the shift first (default 6)")
+        p.add_argument("--phases", type=int, default=16, metavar="P",
+                       help="phase steps of each animated mode over one period (default 16)")
+    p.add_argument("-o", "--output", metavar="FILE.rrd", help="the recording to write (its folder must exist)")
+    p.add_argument("--serve", action="store_true",
+                   help="also stream to a Rerun web viewer on 127.0.0.1 while computing; serve until Ctrl-C")
+    _add_port_arguments(p)
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# Checks
+
+
+def _region(args):
+    """--circle/--box/--count (explorer/rom_cli.py), default the paper's ROM1 circle."""
+    from core.eigenmodes import circle
+
+    region = rom_cli.parse_region(args)
+    return circle(*DEFAULT_CIRCLE) if region is None else region
+
+
+def _sigma(text: str) -> complex:
+    try:
+        return rom_cli.parse_shift(text)
+    except InputError as exc:
+        raise InputError(str(exc).replace("--shift", "--sigma")) from None
+
+
+def _required(args, names) -> None:
+    missing = [f"--{n.replace('_', '-')}" for n in names if getattr(args, n, None) is None]
+    if missing:
+        raise InputError(f"the following arguments are required: {', '.join(missing)} (see 'eigenfoil record --help')")
+
+
+def _check_common(args):
+    """Checks shared by record and record boundary; returns (section, states, shift, output path)."""
+    from core.case import DEFAULT_SHIFT, DEFAULT_STATES, resolve_section
+
+    from .recording import RecordingError, check_output_path
+
+    try:
+        section = resolve_section(args.structure)
+    except ValueError as exc:
+        raise InputError(f"argument --structure: {_one_line(exc)}") from None
+    states = DEFAULT_STATES if args.states is None else args.states
+    if states < 6:
+        raise InputError(f"argument --states: must be >= 6, got {states}")
+    shift = DEFAULT_SHIFT if args.shift is None else rom_cli.parse_shift(args.shift)
+    try:
+        out = check_output_path(args.output)
+    except RecordingError as exc:
+        raise InputError(f"argument -o/--output: {exc}") from None
+    if args.serve:
+        for name, port in (("--port", args.port), ("--grpc-port", args.grpc_port)):
+            if not 1 <= port <= 65535:
+                raise InputError(f"argument {name}: must be 1..65535, got {port}")
+        if args.port == args.grpc_port:
+            raise InputError("arguments --port and --grpc-port must differ")
+    return section, states, shift, out
+
+
+@contextmanager
+def _sigterm_as_interrupt():
+    """SIGTERM raises KeyboardInterrupt (in the main thread), so that a terminated run still stops its viewer and
+    removes its temporary file."""
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        old = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def _say(stream: TextIO, text: str) -> None:
+    stream.write(text + "\n")
+    stream.flush()
+
+
+def _mb(path) -> float:
+    return path.stat().st_size / 1e6
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# record
+
+
+def cmd_record(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
+    import numpy as np
+
+    from . import recording as R
+
+    _required(args, ("airfoil", "mach", "alpha", "output"))
+    section, states, shift, out = _check_common(args)
+    region = _region(args)
+    sigma = None if args.sigma is None else _sigma(args.sigma)
+    if args.corrections < 0:
+        raise InputError(f"argument --corrections: must be >= 0, got {args.corrections}")
+    if not 0 <= args.modes <= MAX_MODES:
+        raise InputError(f"argument --modes: must be 0..{MAX_MODES}, got {args.modes}")
+    if not 1 <= args.phases <= MAX_PHASES:
+        raise InputError(f"argument --phases: must be 1..{MAX_PHASES}, got {args.phases}")
+    omega = cli.parse_omega(args.omega)
+    if np.unique(np.round(R.TIMELINE_SCALE * omega)).size != omega.size:
+        raise InputError(f"argument --omega: frequencies must differ by at least 1/{R.TIMELINE_SCALE}")
+    case_in = cli._case(args)  # checks M, alpha, grid, radius, airfoil; builds the grid once (a cheap check)
+
+    t_start = time.perf_counter()
+    with _sigterm_as_interrupt():
+        return _record(args, stdout, out, section, states, shift, region, sigma, omega, case_in, t_start)
+
+
+def _record(args, stdout, out, section, states, shift, region, sigma, omega, case_in, t_start) -> int:
+    import numpy as np
+
+    from core.case import run_case
+    from core.eigenmodes import QuadraticPencil, blas_threads, eigenmodes
+    from core.aeroelastic import rom_inputs
+    from core.rom import eigenmode_rom
+    from core.steady import ConvergenceError
+    from core.unsteady import frequency_response
+
+    from . import recording as R
+
+    viewer = None
+    try:
+        if args.serve:
+            try:
+                viewer = R.WebViewer(args.port, args.grpc_port).start()
+            except R.RecordingError as exc:
+                raise InputError(str(exc)) from None
+            _say(stdout, f"viewer: {viewer.url}")
+        modes_planned = list(range(args.modes))
+        bp = R.case_blueprint(modes=modes_planned)
+        try:
+            recording = R.Recording(out, grpc_url=viewer.grpc_url if viewer else None, blueprint=bp)
+        except R.RecordingError as exc:
+            raise InputError(f"argument -o/--output: {exc}") from None
+        with recording as rf, blas_threads(1):
+            rec = rf.rec
+            stage_log = []
+
+            def progress(stage, fraction):
+                if fraction == 0.0:
+                    stage_log.append(stage)
+
+            newton = R.NewtonLogger(rec)
+            steady_options = {"callback": newton}
+            if args.max_iter is not None:
+                steady_options["max_iter"] = args.max_iter
+            ni, nj = case_in.grid.shape
+            try:
+                case = run_case(case_in.foil, case_in.mach, case_in.alpha, grid=(ni, nj), radius=case_in.grid.radius,
+                                section=section, states=states, shift=shift, progress=progress,
+                                steady_options=steady_options)
+            except ConvergenceError as exc:
+                steps = len(exc.history)
+                raise NoConvergence(
+                    f"Newton's method did not converge for {case_in.describe()}: last scaled residual "
+                    f"{exc.residual:.3e} after {steps} Newton step{'' if steps == 1 else 's'}; try a finer --grid, "
+                    "a lower --mach, a smaller --alpha or a larger --max-iter") from None
+            except ValueError as exc:
+                raise InputError(_one_line(exc)) from None
+            flow, ops = case.steady, case.ops
+            R.log_grid(rec, flow.grid)
+            R.log_steady(rec, flow)
+
+            timings = {f"run_case: {k}": v for k, v in case.timings.items()}
+            t0 = time.perf_counter()
+            pencil = QuadraticPencil(ops.A0, ops.A1, ops.A2)
+            spectrum = eigenmodes(pencil, region=region, sigma=sigma, left=True, callback=R.KrylovLogger(rec))
+            timings["eigenmodes"] = time.perf_counter() - t0
+            ritz = case.rom.info.get("ritz")
+            R.log_spectrum(rec, spectrum, ritz=ritz)
+            t0 = time.perf_counter()
+            picked = R.log_modes(rec, ops, spectrum, args.modes, args.phases)
+            timings["record modes"] = time.perf_counter() - t0
+
+            b, d = rom_inputs(ops)
+            t0 = time.perf_counter()
+            responses = {"direct": {}, "eigenmode": {}, "arnoldi": {}}
+            direct = frequency_response(ops, omega)
+            timings["direct response"] = time.perf_counter() - t0
+            for m in R.MOTIONS:
+                responses["direct"][m] = (direct[m].cl, direct[m].cm)
+            emodel = None
+            if len(spectrum):
+                t0 = time.perf_counter()
+                emodel = eigenmode_rom(pencil, b, spectrum=spectrum, n_corrections=args.corrections, T=ops.T0,
+                                       T1=ops.T1, d=d, input_names=R.MOTIONS, output_names=("cl", "cm"))
+                ye = emodel.outputs(omega)
+                timings["eigenmode ROM"] = time.perf_counter() - t0
+                for k, m in enumerate(R.MOTIONS):
+                    responses["eigenmode"][m] = (ye[:, 0, k], ye[:, 1, k])
+            else:
+                del responses["eigenmode"]
+            ya = case.rom.outputs(omega)
+            for k, m in enumerate(R.MOTIONS):
+                responses["arnoldi"][m] = (ya[:, 0, k], ya[:, 1, k])
+            R.log_response(rec, omega, responses)
+            R.log_locus(rec, case.locus)
+
+            fl = case.flutter
+            params = {
+                "airfoil": case.airfoil, "Mach": f"{flow.mach:g}", "alpha (deg)": f"{flow.alpha_deg:g}",
+                "grid": f"{ni}x{nj}, outer radius {flow.grid.radius:g} chords, {ops.size} unknowns",
+                "steady": f"c_l {flow.cl:.4f}, c_d {flow.cd:.5f}, c_m(c/4) {flow.cm(0.25):.4f}, max Mach "
+                          f"{flow.max_mach:.3f}, {flow.iterations} Newton steps, shocks "
+                          + (", ".join(f"{s['surface']} x/c {s['x']:.3f}" for s in flow.shocks) or "none"),
+                "Mach colour scale": f"0 (blue) - 1 (white, sonic) - {R.mach_range(flow.max_mach)[1]:g} (red)",
+                "structure": f"{args.structure}: a {section.a:g}, x_alpha {section.x_alpha:g}, r_alpha^2 "
+                             f"{section.r_alpha2:g}, mu {section.mu:g}, omega_h/omega_alpha {section.omega_ratio:g}; "
+                             f"elastic axis x/c {section.elastic_axis:g} (pitch axis of responses and c_m)",
+                "eigenvalues": f"{len(spectrum)} in {region.describe()}, sigma {spectrum.sigma:.4g}, complete "
+                               f"{spectrum.complete}",
+                "modes recorded": f"{len(picked)} (nearest sigma first), {args.phases} phase steps",
+                "eigenmode ROM": (f"{emodel.n_states} states ({len(spectrum)} modes + {args.corrections} static "
+                                  f"corrections)" if emodel is not None else "none (no eigenvalues in the region)"),
+                "Arnoldi-Ritz ROM": f"{case.rom.n_states} states, shift {case.rom.shift:.4g}",
+                "frequencies": f"{omega.size} from {omega[0]:g} to {omega[-1]:g}",
+                "root locus": f"{case.locus.u_bar.size} u_bar from {case.locus.u_bar[0]:g} to "
+                              f"{case.locus.u_bar[-1]:g}, {case.locus.eigenvalues.shape[1]} branches",
+                "flutter": case.locus.message if fl is not None else case.locus.message,
+            }
+            R.log_info(rec, R.info_markdown(f"eigenfoil case: {case.airfoil}, M = {flow.mach:g}, alpha = "
+                                            f"{flow.alpha_deg:g} deg", params, timings, R.VIEW_NOTES))
+            lam_pts = np.concatenate([R._plane(spectrum.eigenvalues), R._plane([spectrum.sigma])])
+            ev = case.locus.eigenvalues[:, case.locus.branch_is_structural]
+            rf.send_blueprint(R.case_blueprint(
+                modes=picked, cp_bounds=_cp_bounds(flow),
+                spectrum_bounds=R.bounds_of(np.concatenate([lam_pts, R._region_outline(region)])
+                                            if R._region_outline(region) is not None else lam_pts),
+                locus_bounds=R.bounds_of(R._plane(ev)) if ev.size else None))
+            path = rf.commit()
+        _say(stdout, f"saved {path} ({_mb(path):.2f} MB, {time.perf_counter() - t_start:.1f} s; flutter: "
+                     f"{case.locus.message})")
+        if viewer is not None:
+            _say(stdout, f"serving {viewer.url} until Ctrl-C")
+            try:
+                viewer.wait()
+            except KeyboardInterrupt:
+                pass
+        return EXIT_OK
+    finally:
+        if viewer is not None:
+            viewer.stop()
+
+
+def _cp_bounds(flow):
+    import numpy as np
+
+    lo, hi = float(np.min(flow.cp)), float(np.max(flow.cp))
+    pad = 0.1 * (hi - lo)
+    return (lo - pad, hi + pad)
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# record boundary
+
+
+def cmd_record_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
+    raise InputError("record boundary is not available: core has no flutter_boundary yet (issue 5)")
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# view
+
+
+def cmd_view(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
+    from .recording import RecordingError, WebViewer, check_rrd_file
+
+    try:
+        path = check_rrd_file(args.file)
+        viewer = WebViewer(args.port, args.grpc_port, file=str(path))
+    except RecordingError as exc:
+        raise InputError(str(exc)) from None
+    with _sigterm_as_interrupt():
+        return _view(viewer, path, stdout, stderr)
+
+
+def _view(viewer, path, stdout, stderr) -> int:
+    try:
+        try:
+            viewer.start()
+        except RecordingError as exc:
+            raise InputError(str(exc)) from None
+        _say(stdout, f"viewer: {viewer.url}")
+        _say(stdout, f"serving {path} on 127.0.0.1 until Ctrl-C")
+        try:
+            code = viewer.wait()
+        except KeyboardInterrupt:
+            return EXIT_OK
+        if code != 0:
+            stderr.write(f"eigenfoil: error: the rerun viewer exited with code {code}: {viewer._last_line()}\n")
+            return 1
+        return EXIT_OK
+    finally:
+        viewer.stop()

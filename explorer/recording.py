@@ -1,0 +1,766 @@
+"""Rerun recordings (.rrd) of eigenfoil results: the logging functions, the default blueprint, atomic files and
+streaming to a local web viewer.
+
+Entity tree of a single-case recording (``root`` = "case"; all lengths in chords, conventions of
+../shared/spec/equations.md):
+
+    case/info                          TextDocument (markdown): case parameters, versions, timings, colour scales
+    case/grid/lines                    LineStrips3D: the i and j lines of the O-grid (z = 0)
+    case/grid/airfoil                  LineStrips3D: the airfoil outline (wall, j = 0)
+    case/steady/mach                   Mesh3D (z = 0) coloured by the local Mach number; AnyValues ``mach`` (ni*nj,
+                                       row-major (i, j), = SteadyFlow.node_mach)
+    case/steady/mach_scale             Mesh3D colour bar with labelled ticks (case/steady/mach_scale/ticks)
+    case/steady/cp/upper, .../lower    LineStrips2D (x/c, Cp); the 2D view has y down, so -Cp points up;
+                                       AnyValues ``x``, ``cp`` (= SteadyFlow.x_surface, cp on that surface)
+    case/steady/shocks                 Points2D (x, Cp) at the shocks of SteadyFlow.shocks
+    case/steady/newton/log10_residual  Scalars on the timeline ``newton_step`` (streamed during the solve)
+    case/steady/newton/mach            Scalars: the continuation Mach number of each Newton step
+    case/spectrum/eigenvalues          Points2D at (Re lam, -Im lam) (so that Im points up in the y-down 2D view);
+                                       AnyValues ``re``, ``im`` (float64, = Spectrum.eigenvalues)
+    case/spectrum/region, .../shift    LineStrips2D of the region (circle or box), Points2D of the shift sigma
+    case/spectrum/axes                 the real and imaginary axes
+    case/spectrum/krylov               Points2D on the timeline ``krylov_event``: the converged eigenvalues after
+                                       each Krylov round (streamed while eigenmodes() runs)
+    case/spectrum/ritz                 Points2D: Ritz values of the Arnoldi-Ritz model (its poles); AnyValues re, im
+    case/spectrum/selected             Points2D on the timeline ``mode``: the eigenvalue of the current mode
+    case/modes/shape                   Mesh3D on the timeline ``mode``: Re of mode k on the grid
+                                       (UnsteadySystem.grid_field of the right eigenvector x2), AnyValues
+                                       ``mode_re``, ``mode_im``, ``eigenvalue_re``, ``eigenvalue_im``
+    case/modes/mode_KK                 Mesh3D on the timeline ``phase``: Re(x e^{2 pi j p / P}), p = 0..P-1
+    case/response/METHOD/MOTION/Q      Scalars on the timeline ``omega_bar_x1000`` (sequence = round(1000 omega_bar)):
+                                       METHOD direct | eigenmode | arnoldi, MOTION plunge | pitch,
+                                       Q cl_re | cl_im | cm_re | cm_im; AnyValues ``omega`` on case/response/omega
+    case/locus/branch_KK               LineStrips2D at (Re, -Im) of lam_tau (structural units: Im = omega/omega_alpha,
+                                       Re = damping rate), one 2-point strip per u_bar interval coloured by u_bar;
+                                       AnyValues ``u_bar``, ``re``, ``im`` (= RootLocus.eigenvalues[:, KK]),
+                                       ``structural``
+    case/locus/flutter                 Points2D at the flutter eigenvalue, labelled; AnyValues of the FlutterPoint
+    case/locus/current                 Points2D on the timeline ``u_bar_x1000``: the eigenvalues at that u_bar
+    case/locus/damping/branch_KK       Scalars (Re lam_tau) on ``u_bar_x1000`` (structural branches)
+    case/locus/frequency/branch_KK     Scalars (Im lam_tau = omega/omega_alpha) on ``u_bar_x1000``
+
+A flutter-boundary recording logs the same steady, spectrum and locus entities for every Mach point on the timeline
+``mach_x1000`` (not static), plus ``boundary/...`` (see :func:`log_boundary`).
+
+Files are written atomically (:class:`Recording`): to a temporary file in the target folder, renamed to the final
+name only when the recording is complete; an error or an interrupt removes the temporary file.
+"""
+from __future__ import annotations
+
+import math
+import os
+import platform
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from urllib.parse import quote
+
+import numpy as np
+
+APP_ID = "eigenfoil"
+
+TL_NEWTON = "newton_step"
+TL_KRYLOV = "krylov_event"
+TL_MODE = "mode"
+TL_PHASE = "phase"
+TL_OMEGA = "omega_bar_x1000"
+TL_UBAR = "u_bar_x1000"
+TL_MACH = "mach_x1000"
+#: Sequence timelines of real parameters are the parameter times this scale, rounded.
+TIMELINE_SCALE = 1000
+
+MOTIONS = ("plunge", "pitch")
+OUTPUTS = ("cl_re", "cl_im", "cm_re", "cm_im")
+METHOD_COLOURS = {"direct": (20, 20, 20), "eigenmode": (31, 119, 180), "arnoldi": (230, 110, 20)}
+
+# Colour scales (stated in the info panel and drawn as a colour bar)
+_BLUE, _WHITE, _RED = np.array([59, 76, 192.0]), np.array([242, 242, 242.0]), np.array([180, 4, 38.0])
+_VIRIDIS = np.array([[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]], float)
+
+
+class RecordingError(Exception):
+    """A recording cannot be written (bad path, viewer failure); str(e) is one line."""
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# Colours
+# ----------------------------------------------------------------------------------------------------------------------
+
+def _ramp(t, anchors) -> np.ndarray:
+    """Piecewise-linear colour ramp through the anchors for t in [0, 1]: (..., 3) uint8."""
+    t = np.clip(np.nan_to_num(np.asarray(t, float), nan=0.0), 0.0, 1.0)
+    x = np.linspace(0.0, 1.0, len(anchors))
+    rgb = np.stack([np.interp(t, x, anchors[:, c]) for c in range(3)], axis=-1)
+    return np.round(rgb).astype(np.uint8)
+
+
+def mach_range(max_mach: float) -> tuple[float, float]:
+    """The colour range of the Mach field: 0 to max(1.2, max Mach rounded up to 0.1)."""
+    return 0.0, max(1.2, math.ceil(10.0 * float(max_mach) - 1e-9) / 10.0)
+
+
+def mach_colours(m, hi: float) -> np.ndarray:
+    """Diverging at the sonic value: blue (M = 0) -> white (M = 1) -> red (M = hi)."""
+    m = np.asarray(m, float)
+    lo_t = np.clip(m, 0.0, 1.0)
+    hi_t = np.clip((m - 1.0) / max(hi - 1.0, 1e-12), 0.0, 1.0)
+    sub = _BLUE + (_WHITE - _BLUE) * lo_t[..., None]
+    sup = _WHITE + (_RED - _WHITE) * hi_t[..., None]
+    return np.round(np.where((m <= 1.0)[..., None], sub, sup)).astype(np.uint8)
+
+
+def diverging_colours(v, scale: float) -> np.ndarray:
+    """Blue (-scale) -> white (0) -> red (+scale)."""
+    t = np.clip(np.asarray(v, float) / (scale if scale > 0 else 1.0), -1.0, 1.0)
+    neg = _WHITE + (_BLUE - _WHITE) * (-np.minimum(t, 0.0))[..., None]
+    pos = _WHITE + (_RED - _WHITE) * np.maximum(t, 0.0)[..., None]
+    return np.round(np.where((t < 0)[..., None], neg, pos)).astype(np.uint8)
+
+
+def sequential_colours(v, lo: float, hi: float) -> np.ndarray:
+    """Viridis-like ramp over [lo, hi] (used for reduced velocity)."""
+    return _ramp((np.asarray(v, float) - lo) / (hi - lo if hi > lo else 1.0), _VIRIDIS)
+
+
+def _seq(value: float) -> int:
+    return int(round(TIMELINE_SCALE * float(value)))
+
+
+def _plane(z) -> np.ndarray:
+    """Complex values as 2D-view positions (Re, -Im): the 2D view's y axis points down, so Im points up."""
+    z = np.asarray(z, complex).ravel()
+    return np.stack([z.real, -z.imag], axis=1)
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# Logging functions: each takes the RecordingStream, the solver's result object and the entity root
+# ----------------------------------------------------------------------------------------------------------------------
+
+def _triangles(grid) -> np.ndarray:
+    q = grid.elements
+    return np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]]).astype(np.uint32)
+
+
+def _vertices(grid) -> np.ndarray:
+    return np.stack([grid.x.ravel(), grid.y.ravel(), np.zeros(grid.x.size)], axis=1)
+
+
+def log_grid(rec, grid, root: str = "case", static: bool = True) -> None:
+    """The O-grid lines and the airfoil outline (3D, z = 0, seen from +z)."""
+    import rerun as rr
+
+    x, y = grid.x, grid.y
+    z = np.zeros_like(x)
+    pts = np.stack([x, y, z], axis=-1)
+    strips = [pts[i] for i in range(grid.ni)] + [pts[:, j] for j in range(grid.nj)]
+    rec.log(f"{root}/grid/lines", rr.LineStrips3D(strips, colors=[(120, 120, 120)], radii=rr.Radius.ui_points(0.5)),
+            rr.AnyValues(ni=grid.ni, nj=grid.nj, radius=grid.radius), static=static)
+    rec.log(f"{root}/grid/airfoil", rr.LineStrips3D([pts[:, 0]], colors=[(0, 0, 0)], radii=rr.Radius.ui_points(2.0)),
+            static=static)
+
+
+def log_steady(rec, flow, root: str = "case", static: bool = True) -> None:
+    """Local Mach number on the grid (coloured mesh and colour bar), surface Cp, shocks."""
+    import rerun as rr
+
+    grid = flow.grid
+    mach = np.asarray(flow.node_mach, float)
+    lo, hi = mach_range(flow.max_mach)
+    rec.log(f"{root}/steady/mach",
+            rr.Mesh3D(vertex_positions=_vertices(grid), triangle_indices=_triangles(grid),
+                      vertex_colors=mach_colours(mach.ravel(), hi)),
+            rr.AnyValues(mach=mach.ravel(), colour_range=[lo, hi], max_mach=flow.max_mach), static=static)
+    _log_mach_scale(rec, f"{root}/steady/mach_scale", hi, static)
+    surf = flow.surface
+    x_min = float(np.min(surf.x))
+    for side in ("upper", "lower"):
+        xs, cps, _ = surf.side(side)
+        rec.log(f"{root}/steady/cp/{side}",
+                rr.LineStrips2D([np.stack([xs, cps], axis=1)],
+                                colors=[(200, 30, 30) if side == "upper" else (30, 60, 200)],
+                                radii=rr.Radius.ui_points(1.5), labels=[f"Cp {side}"], show_labels=False),
+                rr.AnyValues(x=xs, cp=cps), static=static)
+    shocks = flow.shocks
+    if shocks:
+        px = np.array([s["x"] for s in shocks], float)
+        py = np.array([np.interp(s["x"], *surf.side(s["surface"])[:2]) for s in shocks])
+        rec.log(f"{root}/steady/shocks",
+                rr.Points2D(np.stack([px, py], 1), radii=rr.Radius.ui_points(6.0), colors=[(0, 0, 0)],
+                            labels=[f"shock {s['surface']} x/c = {s['x']:.3f}, M ahead {s['mach_ahead']:.3f}"
+                                    for s in shocks]),
+                static=static)
+    else:
+        rec.log(f"{root}/steady/shocks", rr.Clear(recursive=False), static=static)
+    rec.log(f"{root}/steady/cp/chord", rr.LineStrips2D([[[x_min, 0.0], [1.0, 0.0]]], colors=[(160, 160, 160)],
+                                                       radii=rr.Radius.ui_points(0.5)), static=static)
+
+
+def _log_mach_scale(rec, path: str, hi: float, static: bool) -> None:
+    """A colour bar below the airfoil, from x = -0.5 to 1.5 chords at y = -0.9..-0.8, with ticks every 0.2."""
+    import rerun as rr
+
+    n = 61
+    values = np.linspace(0.0, hi, n)
+    xs = -0.5 + 2.0 * values / hi
+    y0, y1 = -0.9, -0.8
+    verts = np.concatenate([np.stack([xs, np.full(n, y0), np.zeros(n)], 1), np.stack([xs, np.full(n, y1), np.zeros(n)], 1)])
+    tri = []
+    for k in range(n - 1):
+        tri += [(k, k + 1, n + k + 1), (k, n + k + 1, n + k)]
+    cols = mach_colours(np.concatenate([values, values]), hi)
+    rec.log(path, rr.Mesh3D(vertex_positions=verts, triangle_indices=np.array(tri, np.uint32), vertex_colors=cols),
+            static=static)
+    ticks = np.round(np.arange(0.0, hi + 1e-9, 0.2), 10)
+    rec.log(f"{path}/ticks",
+            rr.Points3D(np.stack([-0.5 + 2.0 * ticks / hi, np.full(ticks.size, y0 - 0.03), np.zeros(ticks.size)], 1),
+                        radii=rr.Radius.ui_points(2.0), colors=[(0, 0, 0)],
+                        labels=[f"M {t:.1f}" + (" (sonic)" if abs(t - 1.0) < 1e-9 else "") for t in ticks],
+                        show_labels=True),
+            static=static)
+
+
+class NewtonLogger:
+    """solve_steady(callback=...) that logs every Newton step as it is taken (streams when the recording does)."""
+
+    def __init__(self, rec, root: str = "case", chain=None):
+        self.rec, self.root, self.chain = rec, root, chain
+        self.steps = []
+
+    def __call__(self, step) -> None:
+        import rerun as rr
+
+        self.steps.append(step)
+        self.rec.set_time(TL_NEWTON, sequence=int(step.iteration))
+        self.rec.log(f"{self.root}/steady/newton/log10_residual", rr.Scalars(math.log10(max(step.residual, 1e-300))))
+        self.rec.log(f"{self.root}/steady/newton/mach", rr.Scalars(float(step.mach)))
+        self.rec.reset_time()
+        if self.chain is not None:
+            self.chain(step)
+
+
+class KrylovLogger:
+    """eigenmodes(callback=...) that logs the converged eigenvalues after each Krylov round, and the work done."""
+
+    def __init__(self, rec, root: str = "case", chain=None):
+        self.rec, self.root, self.chain = rec, root, chain
+        self.events = 0
+
+    def __call__(self, progress) -> None:
+        import rerun as rr
+
+        self.events += 1
+        self.rec.set_time(TL_KRYLOV, sequence=self.events)
+        self.rec.log(f"{self.root}/spectrum/krylov/matvecs", rr.Scalars(float(progress.matvecs)))
+        if progress.stage != "iterate":
+            lam = np.asarray(progress.eigenvalues, complex)
+            self.rec.log(f"{self.root}/spectrum/krylov",
+                         rr.Points2D(_plane(lam), radii=rr.Radius.ui_points(3.0), colors=[(120, 120, 120)]),
+                         rr.AnyValues(stage=progress.stage, round=int(progress.round), re=lam.real, im=lam.imag))
+        self.rec.reset_time()
+        if self.chain is not None:
+            self.chain(progress)
+
+
+def _region_outline(region) -> np.ndarray | None:
+    from core.eigenmodes import Box, Circle
+
+    if isinstance(region, Circle):
+        t = np.linspace(0.0, 2 * np.pi, 181)
+        return _plane(region.center + region.radius * np.exp(1j * t))
+    if isinstance(region, Box):
+        return _plane([complex(region.x0, region.y0), complex(region.x1, region.y0), complex(region.x1, region.y1),
+                       complex(region.x0, region.y1), complex(region.x0, region.y0)])
+    return None
+
+
+def log_spectrum(rec, spectrum, root: str = "case", static: bool = True, ritz=None) -> None:
+    """Eigenvalues in the complex plane, with the region, the shift and (optionally) the ROM's Ritz values."""
+    import rerun as rr
+
+    lam = np.asarray(spectrum.eigenvalues, complex)
+    region = spectrum.region
+    rec.log(f"{root}/spectrum/eigenvalues",
+            rr.Points2D(_plane(lam), radii=rr.Radius.ui_points(4.0), colors=[(31, 119, 180)]),
+            rr.AnyValues(re=lam.real, im=lam.imag, residual=np.asarray(spectrum.residuals, float),
+                         complete=bool(spectrum.complete), reason=str(spectrum.reason)),
+            static=static)
+    outline = _region_outline(region)
+    if outline is not None:
+        rec.log(f"{root}/spectrum/region",
+                rr.LineStrips2D([outline], colors=[(60, 160, 60)], radii=rr.Radius.ui_points(1.0),
+                                labels=[region.describe()], show_labels=False),
+                static=static)
+    s = complex(spectrum.sigma)
+    rec.log(f"{root}/spectrum/shift",
+            rr.Points2D(_plane([s]), radii=rr.Radius.ui_points(6.0), colors=[(60, 160, 60)],
+                        labels=[f"shift {s.real:g}{s.imag:+g}j"], show_labels=True),
+            rr.AnyValues(re=s.real, im=s.imag), static=static)
+    span = max(2.0, float(np.max(np.abs(lam))) if lam.size else 2.0)
+    rec.log(f"{root}/spectrum/axes",
+            rr.LineStrips2D([[[-span, 0.0], [span, 0.0]], [[0.0, span], [0.0, -span]]], colors=[(150, 150, 150)],
+                            radii=rr.Radius.ui_points(0.5)),
+            static=static)
+    if ritz is not None:
+        r = np.asarray(ritz, complex)
+        rec.log(f"{root}/spectrum/ritz",
+                rr.Points2D(_plane(r), radii=rr.Radius.ui_points(3.0), colors=[(230, 110, 20)]),
+                rr.AnyValues(re=r.real, im=r.imag), static=static)
+
+
+def mode_field(ops, vector) -> np.ndarray:
+    """A right eigenvector x2 of the pencil on the (ni, nj) grid (both sides of the wake cut)."""
+    return ops.system.grid_field(np.asarray(vector))
+
+
+def log_modes(rec, ops, spectrum, n_modes: int, phases: int = 16, root: str = "case") -> list[int]:
+    """The first n_modes eigenmodes (in the spectrum's order: nearest the shift first): Re of each on the mode
+    timeline and, per mode, its real part animated over one period on the phase timeline. Returns the indices."""
+    import rerun as rr
+
+    grid = ops.steady.grid
+    verts, tris = _vertices(grid), _triangles(grid)
+    lam = np.asarray(spectrum.eigenvalues, complex)
+    picked = list(range(min(int(n_modes), lam.size)))
+    rec.log(f"{root}/modes/shape", rr.Mesh3D.from_fields(vertex_positions=verts, triangle_indices=tris), static=True)
+    for k in picked:
+        f = mode_field(ops, spectrum.right[:, k]).ravel()
+        scale = float(np.max(np.abs(f))) or 1.0
+        rec.set_time(TL_MODE, sequence=k)
+        rec.log(f"{root}/modes/shape", rr.Mesh3D.from_fields(vertex_colors=diverging_colours(f.real, scale)),
+                rr.AnyValues(mode_re=f.real, mode_im=f.imag, eigenvalue_re=lam[k].real, eigenvalue_im=lam[k].imag))
+        rec.log(f"{root}/spectrum/selected",
+                rr.Points2D(_plane([lam[k]]), radii=rr.Radius.ui_points(8.0), colors=[(220, 20, 20)],
+                            labels=[f"mode {k}: lam = {lam[k].real:.4f}{lam[k].imag:+.4f}j"], show_labels=True))
+        rec.reset_time()
+        path = f"{root}/modes/mode_{k:02d}"
+        rec.log(path, rr.Mesh3D.from_fields(vertex_positions=verts, triangle_indices=tris),
+                rr.AnyValues(eigenvalue_re=lam[k].real, eigenvalue_im=lam[k].imag), static=True)
+        for p in range(int(phases)):
+            rec.set_time(TL_PHASE, sequence=p)
+            rot = (f * np.exp(2j * np.pi * p / phases)).real
+            rec.log(path, rr.Mesh3D.from_fields(vertex_colors=diverging_colours(rot, scale)))
+        rec.reset_time()
+    return picked
+
+
+def log_response(rec, omega, responses: dict, root: str = "case") -> None:
+    """Frequency responses on the omega_bar timeline. responses: {method: {motion: (cl (F,), cm (F,))}}, complex."""
+    import rerun as rr
+
+    w = np.asarray(omega, float)
+    seq = np.array([_seq(v) for v in w])
+    if np.unique(seq).size != seq.size:
+        raise RecordingError(f"reduced frequencies closer than 1/{TIMELINE_SCALE} cannot share the "
+                             f"{TL_OMEGA} timeline")
+    rec.log(f"{root}/response/omega", rr.AnyValues(omega=w), static=True)
+    for method, per_motion in responses.items():
+        colour = METHOD_COLOURS.get(method, (100, 100, 100))
+        light = tuple(int(c + 0.55 * (255 - c)) for c in colour)
+        for motion, (cl, cm) in per_motion.items():
+            values = {"cl_re": np.real(cl), "cl_im": np.imag(cl), "cm_re": np.real(cm), "cm_im": np.imag(cm)}
+            for q, v in values.items():
+                path = f"{root}/response/{method}/{motion}/{q}"
+                col = colour if q.endswith("_re") else light
+                name = f"{method} {'Re' if q.endswith('_re') else 'Im'} {q[:2]}"
+                if method == "direct":
+                    style = rr.SeriesLines(colors=[col], names=[name], widths=[2.0])
+                else:
+                    style = rr.SeriesPoints(colors=[col], names=[name], markers=["circle" if method == "eigenmode"
+                                                                                  else "cross"], marker_sizes=[3.0])
+                rec.log(path, style, static=True)
+                rec.send_columns(path, indexes=[rr.TimeColumn(TL_OMEGA, sequence=seq)],
+                                 columns=rr.Scalars.columns(scalars=np.asarray(v, float)))
+
+
+def log_locus(rec, locus, root: str = "case", static: bool = True, timelines: bool = True) -> None:
+    """Root locus (structural units) branch by branch, coloured by reduced velocity; the flutter point; damping and
+    frequency against u_bar on the u_bar timeline (structural branches)."""
+    import rerun as rr
+
+    u = np.asarray(locus.u_bar, float)
+    ev = np.asarray(locus.eigenvalues, complex)
+    lo, hi = float(u[0]), float(u[-1])
+    cols = sequential_colours(0.5 * (u[:-1] + u[1:]), lo, hi)
+    structural = np.asarray(locus.branch_is_structural, bool)
+    for b in range(ev.shape[1]):
+        pos = _plane(ev[:, b])
+        segs = np.stack([pos[:-1], pos[1:]], axis=1)
+        rec.log(f"{root}/locus/branch_{b:02d}",
+                rr.LineStrips2D(segs, colors=cols, radii=rr.Radius.ui_points(2.0 if structural[b] else 1.0)),
+                rr.AnyValues(u_bar=u, re=ev[:, b].real, im=ev[:, b].imag, structural=bool(structural[b])),
+                static=static)
+    f = locus.flutter
+    if f is not None:
+        lam = complex(f.eigenvalue) if f.eigenvalue != 0 else complex(0.0, f.frequency_ratio)
+        rec.log(f"{root}/locus/flutter",
+                rr.Points2D(_plane([lam]), radii=rr.Radius.ui_points(9.0), colors=[(220, 20, 20)],
+                            labels=[f"flutter u_bar = {f.reduced_velocity:.4g}, omega/omega_alpha = "
+                                    f"{f.frequency_ratio:.4g}"], show_labels=True),
+                rr.AnyValues(reduced_velocity=f.reduced_velocity, speed_index=f.speed_index,
+                             frequency_ratio=f.frequency_ratio, omega_bar=f.omega_bar, branch=int(f.branch)),
+                static=static)
+    else:
+        rec.log(f"{root}/locus/flutter", rr.Clear(recursive=False), static=static)
+    span = max(1.5, 1.2 * float(np.max(np.abs(ev[:, structural].imag))) if structural.any() else 1.5)
+    rec.log(f"{root}/locus/axes",
+            rr.LineStrips2D([[[-span, 0.0], [span, 0.0]], [[0.0, span], [0.0, -span]]], colors=[(150, 150, 150)],
+                            radii=rr.Radius.ui_points(0.5)), static=static)
+    if not timelines:
+        return
+    seq = np.array([_seq(v) for v in u])
+    if np.unique(seq).size != seq.size:
+        raise RecordingError(f"reduced velocities closer than 1/{TIMELINE_SCALE} cannot share the {TL_UBAR} timeline")
+    shown = [b for b in range(ev.shape[1]) if structural[b]]
+    if f is not None and f.branch not in shown:
+        shown.append(int(f.branch))
+    for b in shown:
+        for kind, v in (("damping", ev[:, b].real), ("frequency", ev[:, b].imag)):
+            path = f"{root}/locus/{kind}/branch_{b:02d}"
+            rec.log(path, rr.SeriesLines(names=[f"branch {b}"]), static=True)
+            rec.send_columns(path, indexes=[rr.TimeColumn(TL_UBAR, sequence=seq)],
+                             columns=rr.Scalars.columns(scalars=np.asarray(v, float)))
+    rec.send_columns(f"{root}/locus/current", indexes=[rr.TimeColumn(TL_UBAR, sequence=seq)],
+                     columns=rr.Points2D.columns(positions=_plane(ev[:, shown]).reshape(-1, 2)).partition(
+                         [len(shown)] * u.size))
+
+
+def versions() -> dict:
+    import rerun
+    import scipy
+
+    try:
+        from importlib.metadata import version
+
+        ef = version("eigenfoil")
+    except Exception:
+        ef = "unknown"
+    commit = "unknown"
+    try:
+        out = subprocess.run(["git", "-C", str(Path(__file__).resolve().parents[1]), "rev-parse", "--short", "HEAD"],
+                             capture_output=True, text=True, timeout=5)
+        if out.returncode == 0:
+            commit = out.stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return {"eigenfoil": ef, "git": commit, "python": platform.python_version(), "numpy": np.__version__,
+            "scipy": scipy.__version__, "rerun-sdk": rerun.__version__}
+
+
+def info_markdown(title: str, parameters: dict, timings: dict, notes: list[str] = ()) -> str:
+    lines = [f"# {title}", "", "## Case", "", "| parameter | value |", "|---|---|"]
+    lines += [f"| {k} | {v} |" for k, v in parameters.items()]
+    lines += ["", "## Timings (s)", "", "| stage | seconds |", "|---|---|"]
+    lines += [f"| {k} | {v:.3f} |" for k, v in timings.items()]
+    lines += ["", "## Versions", "", "| package | version |", "|---|---|"]
+    lines += [f"| {k} | {v} |" for k, v in versions().items()]
+    if notes:
+        lines += ["", "## Reading the views", ""] + [f"- {n}" for n in notes]
+    return "\n".join(lines) + "\n"
+
+
+def log_info(rec, text: str, root: str = "case") -> None:
+    import rerun as rr
+
+    rec.log(f"{root}/info", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
+
+
+VIEW_NOTES = [
+    "Lengths in chords, leading edge at (0, 0), trailing edge at (1, 0); reduced frequency omega_bar = omega c / V.",
+    "Local Mach number: blue (M = 0) to white (M = 1, sonic) to red (M = top of the colour bar); the bar under "
+    "the airfoil states the scale.",
+    "Surface Cp: upper surface red, lower blue; the view's y axis points down, so negative Cp is drawn upward.",
+    "Complex planes (eigenvalues, root locus) are drawn with Im pointing up; eigenvalues lam are chord-based "
+    "reduced complex frequencies (a mode ~ e^{lam t}, t in c/V); stable modes have Re lam < 0.",
+    "Eigenmodes: the real part of the potential of the mode (largest entry real positive), blue negative, white "
+    "zero, red positive, scaled to the mode's largest modulus. Mode timeline: one mode per step; phase timeline: "
+    "Re(x e^{2 pi j p/P}) over one period (views 'mode KK').",
+    "Frequency response: complex coefficients per unit motion (plunge h/c positive down, pitch per radian nose-up "
+    "about the pitch axis), time factor e^{j omega t}; x axis is 1000 omega_bar (timeline omega_bar_x1000); "
+    "direct = lines, eigenmode ROM = circles, Arnoldi-Ritz ROM = crosses; darker Re, lighter Im.",
+    "Root locus: lam_tau in structural units (Im = omega/omega_alpha, Re = damping rate), coloured by reduced "
+    "velocity u_bar = V/(b omega_alpha) from dark violet (low) to yellow (high); the red dot is the flutter point; "
+    "damping and frequency against u_bar on the timeline u_bar_x1000 (1000 u_bar).",
+]
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# Blueprint
+# ----------------------------------------------------------------------------------------------------------------------
+
+def _eye(target=(0.5, 0.0), distance=2.6):
+    import rerun.blueprint as rrb
+
+    return rrb.EyeControls3D(position=(target[0], target[1], distance), look_target=(target[0], target[1], 0.0),
+                             eye_up=(0.0, 1.0, 0.0))
+
+
+def case_blueprint(root: str = "case", modes: list[int] = (), has_locus: bool = True, motions=MOTIONS,
+                   methods=("direct", "eigenmode", "arnoldi"), cp_bounds=(-1.6, 1.2), spectrum_bounds=None,
+                   locus_bounds=None):
+    """The default layout: flow and grid on the first row, spectrum and modes on the second, frequency responses on
+    the third, root locus on the fourth, the info panel on the right."""
+    import rerun.blueprint as rrb
+
+    mach_view = rrb.Spatial3DView(name="Local Mach number", origin="/",
+                                  contents=[f"{root}/steady/mach", f"{root}/steady/mach_scale/**",
+                                            f"{root}/grid/airfoil"],
+                                  eye_controls=_eye((0.5, -0.2), 2.8), background=(255, 255, 255))
+    grid_view = rrb.Spatial3DView(name="O-grid", origin="/", contents=[f"{root}/grid/**"],
+                                  eye_controls=_eye((0.5, 0.0), 2.2), background=(255, 255, 255))
+    cp_view = rrb.Spatial2DView(name="Surface Cp (negative up)", origin="/",
+                                contents=[f"{root}/steady/cp/**", f"{root}/steady/shocks"],
+                                visual_bounds=rrb.VisualBounds2D(x_range=[-0.1, 1.1], y_range=list(cp_bounds)))
+    newton_view = rrb.TimeSeriesView(name="Newton: log10 residual", origin=f"{root}/steady/newton",
+                                     contents=[f"{root}/steady/newton/log10_residual"])
+    spec_kwargs = {}
+    if spectrum_bounds is not None:
+        spec_kwargs["visual_bounds"] = rrb.VisualBounds2D(x_range=list(spectrum_bounds[0]),
+                                                          y_range=list(spectrum_bounds[1]))
+    spec_view = rrb.Spatial2DView(name="Eigenvalues (Im up)", origin="/",
+                                  contents=[f"{root}/spectrum/**", f"- {root}/spectrum/krylov/matvecs"], **spec_kwargs)
+    mode_view = rrb.Spatial3DView(name="Mode shape (mode timeline)", origin="/", contents=[f"{root}/modes/shape",
+                                                                                          f"{root}/grid/airfoil"],
+                                  eye_controls=_eye((0.5, 0.0), 3.5), background=(255, 255, 255))
+    anim = [rrb.Spatial3DView(name=f"mode {k} (phase timeline)", origin="/",
+                              contents=[f"{root}/modes/mode_{k:02d}", f"{root}/grid/airfoil"],
+                              eye_controls=_eye((0.5, 0.0), 3.5), background=(255, 255, 255)) for k in modes]
+    rows = [
+        rrb.Horizontal(mach_view, cp_view, grid_view, newton_view, column_shares=[3, 3, 2, 2]),
+        rrb.Horizontal(spec_view, mode_view, *([rrb.Tabs(*anim)] if anim else []), column_shares=[3, 3, 3][:2 + bool(anim)]),
+    ]
+    resp = []
+    for motion in motions:
+        for q in ("cl", "cm"):
+            resp.append(rrb.TimeSeriesView(
+                name=f"{motion}: {'c_l' if q == 'cl' else 'c_m'} vs 1000 omega_bar", origin="/",
+                contents=[f"{root}/response/{m}/{motion}/{q}_{p}" for m in methods for p in ("re", "im")]))
+    rows.append(rrb.Horizontal(*resp))
+    if has_locus:
+        loc_kwargs = {}
+        if locus_bounds is not None:
+            loc_kwargs["visual_bounds"] = rrb.VisualBounds2D(x_range=list(locus_bounds[0]), y_range=list(locus_bounds[1]))
+        rows.append(rrb.Horizontal(
+            rrb.Spatial2DView(name="Root locus (Im = omega/omega_alpha up)", origin="/",
+                              contents=[f"{root}/locus/**", f"- {root}/locus/damping/**",
+                                        f"- {root}/locus/frequency/**"], **loc_kwargs),
+            rrb.TimeSeriesView(name="Damping vs 1000 u_bar", origin=f"{root}/locus/damping"),
+            rrb.TimeSeriesView(name="omega/omega_alpha vs 1000 u_bar", origin=f"{root}/locus/frequency"),
+        ))
+    main = rrb.Vertical(*rows)
+    return rrb.Blueprint(
+        rrb.Horizontal(main, rrb.TextDocumentView(name="Case", origin=f"{root}/info"), column_shares=[5, 1]),
+        rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(state="expanded", timeline=TL_MODE if modes else TL_NEWTON),
+    )
+
+
+def bounds_of(points: np.ndarray, pad: float = 0.1, min_span: float = 0.5):
+    """(x_range, y_range) of 2D positions with a margin."""
+    p = np.asarray(points, float).reshape(-1, 2)
+    p = p[np.all(np.isfinite(p), axis=1)]
+    if p.size == 0:
+        return ([-1.0, 1.0], [-1.0, 1.0])
+    lo, hi = p.min(0), p.max(0)
+    span = np.maximum(hi - lo, min_span)
+    mid = 0.5 * (lo + hi)
+    lo, hi = mid - (0.5 + pad) * span, mid + (0.5 + pad) * span
+    return ([float(lo[0]), float(hi[0])], [float(lo[1]), float(hi[1])])
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# Files and viewers
+# ----------------------------------------------------------------------------------------------------------------------
+
+def check_output_path(path) -> Path:
+    """The output .rrd path, or a one-line RecordingError (suffix, missing or unwritable folder, a directory)."""
+    p = Path(path).expanduser()
+    if p.suffix != ".rrd":
+        raise RecordingError(f"output file must end in .rrd, got {str(path)!r}")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.exists():
+        raise RecordingError(f"output folder {str(parent)!r} does not exist")
+    if not parent.is_dir():
+        raise RecordingError(f"output folder {str(parent)!r} is not a folder")
+    if p.is_dir():
+        raise RecordingError(f"output path {str(p)!r} is a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise RecordingError(f"output folder {str(parent)!r} is not writable")
+    return p
+
+
+class Recording:
+    """A RecordingStream writing to a temporary file next to ``path`` (and optionally streaming to a gRPC viewer),
+    renamed to ``path`` by :meth:`commit`. Used as a context manager: leaving it without a commit (an error, an
+    interrupt) disconnects and deletes the temporary file, so nothing is left under the final name."""
+
+    def __init__(self, path, *, grpc_url: str | None = None, blueprint=None, recording_id: str | None = None):
+        self.path = check_output_path(path)
+        self.grpc_url = grpc_url
+        self.blueprint = blueprint
+        self.recording_id = recording_id
+        self.rec = None
+        self.tmp: Path | None = None
+        self.committed = False
+        self.seconds = 0.0
+
+    def __enter__(self):
+        import rerun as rr
+
+        self.t0 = time.perf_counter()
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".part", dir=self.path.parent)
+        except OSError as exc:
+            raise RecordingError(f"cannot write in {str(self.path.parent)!r}: {exc.strerror or exc}") from None
+        os.close(fd)
+        self.tmp = Path(tmp)
+        self.rec = rr.RecordingStream(APP_ID, recording_id=self.recording_id)
+        sinks = [rr.FileSink(str(self.tmp))]
+        if self.grpc_url:
+            sinks.append(rr.GrpcSink(self.grpc_url))
+        self.rec.set_sinks(*sinks, default_blueprint=self.blueprint)
+        return self
+
+    def send_blueprint(self, blueprint) -> None:
+        """Replace the default blueprint (once the layout depends on results, e.g. the number of modes)."""
+        self.rec.send_blueprint(blueprint, make_active=True, make_default=True)
+
+    def commit(self) -> Path:
+        self.rec.flush(timeout_sec=60.0)
+        self.rec.disconnect()
+        os.replace(self.tmp, self.path)
+        self.committed = True
+        self.seconds = time.perf_counter() - self.t0
+        return self.path
+
+    def __exit__(self, exc_type, exc, tb):
+        if not self.committed:
+            try:
+                if self.rec is not None:
+                    self.rec.disconnect()
+            finally:
+                if self.tmp is not None:
+                    self.tmp.unlink(missing_ok=True)
+        return False
+
+
+def rerun_executable() -> str:
+    """The rerun CLI binary shipped in the rerun-sdk wheel (package rerun_cli)."""
+    import rerun_cli
+
+    exe = Path(rerun_cli.__file__).with_name("rerun")
+    if not exe.is_file():
+        raise RecordingError(f"the rerun CLI is missing from rerun-sdk ({exe})")
+    return str(exe)
+
+
+def port_free(port: int, host: str = "127.0.0.1") -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind((host, port))
+        except OSError:
+            return False
+    return True
+
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _listening(port: int, host: str = "127.0.0.1") -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.settimeout(0.5)
+        return s.connect_ex((host, port)) == 0
+
+
+def viewer_url(web_port: int, grpc_port: int) -> str:
+    return f"http://127.0.0.1:{web_port}/?url={quote(f'rerun+http://127.0.0.1:{grpc_port}/proxy', safe='')}"
+
+
+class WebViewer:
+    """The rerun CLI's web viewer and gRPC proxy, bound to 127.0.0.1 only (``--bind 127.0.0.1``), optionally
+    serving a file. start() waits until both ports accept connections; stop() terminates the process."""
+
+    def __init__(self, web_port: int, grpc_port: int, file: str | None = None, log=None):
+        for name, port in (("web viewer", web_port), ("gRPC", grpc_port)):
+            if not (1 <= int(port) <= 65535):
+                raise RecordingError(f"{name} port must be 1..65535, got {port}")
+        if web_port == grpc_port:
+            raise RecordingError("the web viewer and gRPC ports must differ")
+        for name, port in (("web viewer", web_port), ("gRPC", grpc_port)):
+            if not port_free(port):
+                raise RecordingError(f"{name} port {port} on 127.0.0.1 is in use; choose another")
+        self.web_port, self.grpc_port, self.file = int(web_port), int(grpc_port), file
+        self.proc: subprocess.Popen | None = None
+        self._log = log
+
+    @property
+    def url(self) -> str:
+        return viewer_url(self.web_port, self.grpc_port)
+
+    @property
+    def grpc_url(self) -> str:
+        return f"rerun+http://127.0.0.1:{self.grpc_port}/proxy"
+
+    def start(self, timeout: float = 30.0) -> "WebViewer":
+        cmd = [rerun_executable(), "--serve-web", "--bind", "127.0.0.1", "--web-viewer-port", str(self.web_port),
+               "--port", str(self.grpc_port)]
+        if self.file is not None:
+            cmd.append(str(self.file))
+        self._err = tempfile.TemporaryFile()
+        self.proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=self._err, stderr=self._err)
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < timeout:
+            if self.proc.poll() is not None:
+                raise RecordingError(f"the rerun viewer exited (code {self.proc.returncode}): {self._last_line()}")
+            if _listening(self.web_port) and _listening(self.grpc_port):
+                return self
+            time.sleep(0.1)
+        self.stop()
+        raise RecordingError(f"the rerun viewer did not start listening within {timeout:g} s")
+
+    def _last_line(self) -> str:
+        try:
+            self._err.seek(0)
+            lines = [ln for ln in self._err.read().decode(errors="replace").splitlines() if ln.strip()]
+            return " ".join(lines[-1].split()) if lines else "no output"
+        except (OSError, ValueError):
+            return "no output"
+
+    def wait(self) -> int:
+        return self.proc.wait() if self.proc is not None else 0
+
+    def stop(self) -> None:
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        if getattr(self, "_err", None) is not None:
+            self._err.close()
+            self._err = None
+
+
+def check_rrd_file(path) -> Path:
+    """An existing, readable .rrd file (suffix and the RRF2 header), or a one-line RecordingError."""
+    p = Path(path).expanduser()
+    if not p.exists():
+        raise RecordingError(f"no such file: {str(path)!r}")
+    if p.is_dir():
+        raise RecordingError(f"{str(path)!r} is a folder, not an .rrd file")
+    if p.suffix != ".rrd":
+        raise RecordingError(f"{str(path)!r} is not an .rrd file (expected the suffix .rrd)")
+    try:
+        with open(p, "rb") as fh:
+            head = fh.read(4)
+    except OSError as exc:
+        raise RecordingError(f"cannot read {str(path)!r}: {exc.strerror or exc}") from None
+    if head != b"RRF2":
+        raise RecordingError(f"{str(path)!r} is not a Rerun recording (no RRF2 header)")
+    return p
