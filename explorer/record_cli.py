@@ -248,7 +248,11 @@ def _record(args, stdout, out, section, states, shift, region, sigma, omega, cas
             recording = R.Recording(out, grpc_url=viewer.grpc_url if viewer else None, blueprint=bp)
         except R.RecordingError as exc:
             raise InputError(f"argument -o/--output: {exc}") from None
-        with recording as rf, blas_threads(1):
+        try:
+            rf = recording.open()
+        except R.RecordingError as exc:
+            raise InputError(f"argument -o/--output: {exc}") from None
+        with recording, blas_threads(1):
             rec = rf.rec
             stage_log = []
 

@@ -607,13 +607,20 @@ class Recording:
         self.seconds = 0.0
 
     def __enter__(self):
+        if self.rec is None:
+            self.open()
+        return self
+
+    def open(self) -> "Recording":
+        """Create the temporary file and the stream (RecordingError if the folder is not writable)."""
         import rerun as rr
 
         self.t0 = time.perf_counter()
         try:
             fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".part", dir=self.path.parent)
         except OSError as exc:
-            raise RecordingError(f"cannot write in {str(self.path.parent)!r}: {exc.strerror or exc}") from None
+            raise RecordingError(f"output folder {str(self.path.parent)!r} is not writable "
+                                 f"({exc.strerror or exc})") from None
         os.close(fd)
         self.tmp = Path(tmp)
         self.rec = rr.RecordingStream(APP_ID, recording_id=self.recording_id)
@@ -630,6 +637,9 @@ class Recording:
     def commit(self) -> Path:
         self.rec.flush(timeout_sec=60.0)
         self.rec.disconnect()
+        umask = os.umask(0o022)
+        os.umask(umask)
+        os.chmod(self.tmp, 0o666 & ~umask)  # mkstemp made it 0600; a recording is meant to be shared
         os.replace(self.tmp, self.path)
         self.committed = True
         self.seconds = time.perf_counter() - self.t0
