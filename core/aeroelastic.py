@@ -72,7 +72,11 @@ class AeroelasticModel:
 
     section: the TypicalSection; axis: the elastic axis (chords) about which the model's pitch and c_m are taken;
     n_aero: k reduced aerodynamic states; n_finite: number of finite eigenvalues of the pencil (k + 4 less the
-    infinite ones of a singular R); shift: the model's complex shift; ritz: the aerodynamic model's poles.
+    infinite ones of a singular R); shift: the model's complex shift; ritz: the aerodynamic model's poles;
+    omega_bar_max: the highest reduced frequency omega_bar = 2 Im(lam_tau)/u_bar at which the aerodynamic model is
+    trusted (the paper's Arnoldi models about s = 0.5 + 0.5j: 0 < omega_bar < 2); crossings above it are reported
+    by the root locus but never taken as the flutter point; standard: (R^{-1} P0, R^{-1} Kx) when R is well
+    conditioned (then the eigenvalues come from a standard eigenproblem).
     """
 
     P0: np.ndarray
@@ -84,6 +88,8 @@ class AeroelasticModel:
     n_finite: int
     shift: complex
     ritz: np.ndarray = field(repr=False)
+    omega_bar_max: float = 2.0
+    standard: tuple | None = field(default=None, repr=False)
 
     @property
     def order(self) -> int:
@@ -97,10 +103,13 @@ class AeroelasticModel:
         right eigenvectors (2, n_finite) if ``vectors``."""
         if not (np.isfinite(u_bar) and u_bar > 0):
             raise ValueError(f"reduced velocity must be a finite number > 0, got {u_bar}")
-        if vectors:
-            lam, X = sla.eig(self.P(u_bar), self.R, right=True, check_finite=False)
+        c = (2.0 / u_bar) ** 2
+        if self.standard is not None:  # R^{-1} P: a standard eigenproblem (about 3 times cheaper than QZ)
+            RiP0, RiKx = self.standard
+            out = sla.eig(RiP0 - c * RiKx, right=vectors, check_finite=False)
         else:
-            lam = sla.eig(self.P(u_bar), self.R, right=False, check_finite=False)
+            out = sla.eig(self.P0 - c * self.Kx, self.R, right=vectors, check_finite=False)
+        lam, X = (out if vectors else (out, None))
         lam = np.where(np.isfinite(lam), lam, _INF * 10)
         keep = np.argsort(np.abs(lam), kind="stable")[: self.n_finite]
         lt = 0.5 * u_bar * lam[keep]
@@ -110,9 +119,12 @@ class AeroelasticModel:
         return lt, X[k:k + 2, keep]
 
 
-def aeroelastic_model(rom, section: TypicalSection, axis: float) -> AeroelasticModel:
+def aeroelastic_model(rom, section: TypicalSection, axis: float, omega_bar_max: float = 2.0) -> AeroelasticModel:
     """The (k + 4) coupled problem (27) of a reduced-order model (inputs [plunge, pitch], outputs [c_l, c_m] about
-    ``axis``) and a typical section whose elastic axis is ``axis`` (chords from the leading edge)."""
+    ``axis``) and a typical section whose elastic axis is ``axis`` (chords from the leading edge); omega_bar_max: the
+    model's range of validity in omega_bar (see AeroelasticModel)."""
+    if not (np.isfinite(omega_bar_max) and omega_bar_max > 0):
+        raise ValueError(f"omega_bar_max must be a finite number > 0, got {omega_bar_max}")
     if not isinstance(section, TypicalSection):
         raise TypeError("section must be a TypicalSection")
     if section.damping_h != 0.0 or section.damping_alpha != 0.0:
@@ -147,10 +159,16 @@ def aeroelastic_model(rom, section: TypicalSection, axis: float) -> AeroelasticM
     Ys = R[k + 2:, k + 2:]
     ny = int(np.sum(np.abs(np.linalg.eigvals(Ys)) <= 1e-13 * np.linalg.norm(Ys)))
     n_finite = N - int(np.sum(tiny)) - ny
+    standard = None
+    if n_finite == N and np.linalg.cond(R) < 1e8:
+        standard = (np.linalg.solve(R, P0), np.linalg.solve(R, Kx.astype(complex)))
+        for a in standard:
+            a.setflags(write=False)
     for a in (P0, R, Kx):
         a.setflags(write=False)
     ritz = np.asarray(rom.poles())
-    return AeroelasticModel(P0, Kx, R, section, float(axis), k, n_finite, complex(rom.shift), ritz)
+    return AeroelasticModel(P0, Kx, R, section, float(axis), k, n_finite, complex(rom.shift), ritz,
+                            float(omega_bar_max), standard)
 
 
 # ----------------------------------------------------------------------------------------------------------------------
@@ -187,10 +205,13 @@ class RootLocus:
 
     u_bar (nu,); eigenvalues (nu, nb) complex, column b = branch b tracked continuously (matched to a linear
     prediction from the previous points, with extra sub-steps where the match is ambiguous); branch_is_structural
-    (nb,) True for the branches that start (u_bar -> 0) at the wind-off modes +-j omega_i/omega_alpha (the first two
-    of them at +j omega_i); flutter: FlutterPoint or None (then :attr:`message` says 'no flutter below u_bar = X');
+    (nb,) True for the structural branches (the first four: at positive frequency first), the modes at the first
+    u_bar most sensitive to the structural stiffness (:func:`structural_participation`, the wind-off modes
+    +-j omega_i/omega_alpha modified by the aerodynamics); flutter: FlutterPoint or None (then :attr:`message` says 'no flutter below u_bar = X');
     searched: (u_lo, u_hi); unstable_at_start: branches with Re > 0 already at the first u_bar (not crossings: a
-    spurious unstable pole of the reduced-order model, say), listed so that they are never silently ignored.
+    spurious unstable pole of the reduced-order model, say), listed so that they are never silently ignored;
+    ignored: crossings not taken as flutter (dicts u_bar, branch, omega_bar, reason: negative frequency, above the
+    model's omega_bar_max, or discontinuous).
     """
 
     u_bar: np.ndarray
@@ -200,6 +221,7 @@ class RootLocus:
     searched: tuple
     unstable_at_start: tuple = ()
     wind_off: np.ndarray = field(default=None, repr=False)
+    ignored: tuple = ()
 
     @property
     def message(self) -> str:
@@ -221,13 +243,23 @@ class RootLocus:
                 "eigenvalues_re": ev.real.tolist(), "eigenvalues_im": ev.imag.tolist()}
 
 
-def _assign(prev_pred, cand):
-    """Permutation p with cand[p] closest to prev_pred (optimal assignment), and the ambiguity of each match."""
-    cost = np.abs(prev_pred[:, None] - cand[None, :])
-    r, c = linear_sum_assignment(cost)
-    perm = np.empty_like(c)
-    perm[r] = c
-    best = cost[np.arange(len(perm)), perm]
+def _assign(pred, cand, watch):
+    """Permutation p with cand[p] closest to pred: the watched (structural) branches are matched first (optimal
+    assignment among them, so that a poorly predicted aerodynamic branch can never take their eigenvalue), then the
+    others among the remaining eigenvalues. Returns p, the matched distances and the distance matrix."""
+    cost = np.abs(pred[:, None] - cand[None, :])
+    nb = len(pred)
+    perm = np.empty(nb, int)
+    rest_rows = np.setdiff1d(np.arange(nb), watch)
+    free = np.arange(len(cand))
+    if len(watch):
+        r, c = linear_sum_assignment(cost[watch])
+        perm[np.asarray(watch)[r]] = c
+        free = np.setdiff1d(free, c)
+    if len(rest_rows):
+        r, c = linear_sum_assignment(cost[np.ix_(rest_rows, free)])
+        perm[rest_rows[r]] = free[c]
+    best = cost[np.arange(nb), perm]
     return perm, best, cost
 
 
@@ -242,13 +274,16 @@ def _step_ok(prev, pred, best, cost, watch):
     return True
 
 
-def _track(model, u_from, lam_from, prev_from, u_targets, watch, max_halvings=8):
-    """Track all branches from (u_from, lam_from [, previous point]) through u_targets; returns (len(u_targets), nb)."""
-    out = np.empty((len(u_targets), len(lam_from)), complex)
-    u0, l0 = u_from, lam_from.copy()
-    hist = prev_from  # (u, lam) of the point before, for a linear prediction, or None
+def _track(model, state, u_targets, watch, max_halvings=10):
+    """Track all branches from ``state`` = (u, lam, hist) through u_targets (increasing); returns the eigenvalues
+    (len(u_targets), nb) and the final state. hist = (u, lam) of the previous point, for a linear prediction (exact
+    for an uncoupled aerodynamic mode, lam_tau proportional to u_bar, and for a constant one); hist None means the
+    start at a small u_bar: the watched (structural) branches are predicted constant, the others proportional to u."""
+    u_cur, l_cur, hist = state
+    out = np.empty((len(u_targets), len(l_cur)), complex)
+    others = np.ones(len(l_cur), bool)
+    others[watch] = False
     for i, ut in enumerate(u_targets):
-        u_cur, l_cur = u0, l0
         while u_cur < ut:
             h = ut - u_cur
             for _ in range(max_halvings + 1):
@@ -256,52 +291,68 @@ def _track(model, u_from, lam_from, prev_from, u_targets, watch, max_halvings=8)
                 if hist is not None:
                     pred = l_cur + (l_cur - hist[1]) * (un - u_cur) / (u_cur - hist[0])
                 else:
-                    pred = l_cur
+                    pred = np.where(others, l_cur * (un / u_cur), l_cur)
                 cand = model.eigen(un)
-                perm, best, cost = _assign(pred, cand)
+                perm, best, cost = _assign(pred, cand, watch)
                 if _step_ok(l_cur, pred, best, cost, watch) or h < 1e-7 * ut:
                     break
                 h *= 0.5
             hist = (u_cur, l_cur)
             u_cur, l_cur = un, cand[perm]
         out[i] = l_cur
-        u0, l0 = u_cur, l_cur
-    return out
+    return out, (u_cur, l_cur, hist)
+
+
+def structural_participation(model, u_bar):
+    """Eigenvalues lam_tau at u_bar and, for each, p = |d ln lam / d ln c|, the sensitivity to the structural
+    stiffness scale c = (2/u_bar)^2 (first-order perturbation with the left and right eigenvectors): 1/2 for an
+    uncoupled structural mode (lam = +-j sqrt(c) omega_i), 0 for an uncoupled aerodynamic one."""
+    c = (2.0 / u_bar) ** 2
+    lam, Y, X = sla.eig(model.P(u_bar), model.R, left=True, right=True, check_finite=False)
+    lam = np.where(np.isfinite(lam), lam, _INF * 10)
+    keep = np.argsort(np.abs(lam), kind="stable")[: model.n_finite]
+    lam, Y, X = lam[keep], Y[:, keep], X[:, keep]
+    num = np.einsum("ij,ik,kj->j", Y.conj(), model.Kx, X)
+    den = np.einsum("ij,ik,kj->j", Y.conj(), model.R, X)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p = np.abs(c * num / (den * lam))
+    return 0.5 * u_bar * lam, np.nan_to_num(p, nan=0.0, posinf=0.0)
 
 
 def _start(model, u_first):
-    """Eigenvalues at a small u_bar where the structural modes are still essentially wind-off, with the structural
-    branches identified: those nearest +-j omega_i (positive frequencies first)."""
-    w = model.section.wind_off_frequencies()
-    targets = np.concatenate([1j * w, -1j * w])
-    u0 = min(0.05, 0.25 * u_first)
-    lam = model.eigen(u0)
-    cost = np.abs(targets[:, None] - lam[None, :])
-    r, c = linear_sum_assignment(cost)
-    struct = c[np.argsort(r)]  # struct[j] = index of the eigenvalue at targets[j]
+    """The eigenvalues at the first u_bar, ordered with the structural branches first: the four of largest
+    structural participation (structural_participation), sorted positive frequencies first, ascending |Im|.
+
+    (Not by tracking from u_bar -> 0: the Ritz values of a reduced-order model far outside its range of validity
+    sweep through the wind-off frequencies at small u_bar, lam_tau = (u_bar/2) lam, and each passage is an avoided
+    crossing that hands the continuous branch over to an aerodynamic mode.)"""
+    lam, p = structural_participation(model, u_first)
+    ns = min(4, len(lam))
+    struct = np.argsort(-p, kind="stable")[:ns]
+    struct = struct[np.lexsort((np.abs(lam[struct].imag), lam[struct].imag < 0))]
     rest = np.setdiff1d(np.arange(len(lam)), struct)
     order = np.concatenate([struct, rest])
     flags = np.zeros(len(lam), bool)
-    flags[: len(struct)] = True
-    return u0, lam[order], flags
+    flags[:ns] = True
+    return (u_first, lam[order], None), flags, p[order]
 
 
 def _crossings(u, ev, candidates):
-    """(u_lo index i, branch b) where Re goes from < 0 to >= 0 between samples i and i+1 with Im >= 0 there."""
+    """(linear estimate, i, b) for every sign change of Re from < 0 to >= 0 between samples i and i+1 on branch b."""
     found = []
     for b in candidates:
         re = ev[:, b].real
-        for i in range(len(u) - 1):
-            if re[i] < 0.0 <= re[i + 1] and max(ev[i, b].imag, ev[i + 1, b].imag) >= 0.0:
-                t = re[i] / (re[i] - re[i + 1])
-                found.append((u[i] + t * (u[i + 1] - u[i]), i, b))
-                break
+        for i in np.flatnonzero((re[:-1] < 0.0) & (re[1:] >= 0.0)):
+            t = re[i] / (re[i] - re[i + 1])
+            found.append((u[i] + t * (u[i + 1] - u[i]), int(i), int(b)))
     return sorted(found)
 
 
 def _bisect(model, u_a, l_a, u_b, l_b, tol):
     """Bisect the sign change of Re lam_tau on one branch between (u_a, l_a) and (u_b, l_b) to |u_b - u_a| <= tol;
-    the branch is the eigenvalue nearest the linear interpolation of the bracket ends."""
+    the branch is the eigenvalue nearest the linear interpolation of the bracket ends. Returns the root (linear
+    interpolation in the last bracket), lam_tau there, and the jump |l_b - l_a| of the last bracket (large when the
+    'crossing' was a change of identity between two branches, not a continuous crossing)."""
     while u_b - u_a > tol:
         um = 0.5 * (u_a + u_b)
         cand = model.eigen(um)
@@ -311,9 +362,8 @@ def _bisect(model, u_a, l_a, u_b, l_b, tol):
             u_a, l_a = um, lm
         else:
             u_b, l_b = um, lm
-    # final point: linear interpolation of the root in the last bracket
     t = l_a.real / (l_a.real - l_b.real) if l_a.real != l_b.real else 0.5
-    return u_a + t * (u_b - u_a), l_a + t * (l_b - l_a)
+    return u_a + t * (u_b - u_a), l_a + t * (l_b - l_a), abs(l_b - l_a)
 
 
 def _flutter_point(model, u_star, lam_star, branch, structural):
@@ -327,33 +377,53 @@ def _flutter_point(model, u_star, lam_star, branch, structural):
                         np.asarray(mode, complex), bool(structural), complex(lt[j]))
 
 
+#: A bisected bracket whose eigenvalues still differ by more than this (times 1 + |lam_tau|) is a change of identity
+#: between two branches (a tracking swap), not a continuous crossing.
+_JUMP = 1e-2
+
+
 def root_locus(model: AeroelasticModel, u_bar, tol: float = 1e-4, structural_only: bool = False) -> RootLocus:
     """Root locus of (27) at increasing reduced velocities u_bar (> 0), branches tracked continuously, and the flutter
-    point: the lowest u_bar in [u_bar[0], u_bar[-1]] where a branch (with Im lam_tau >= 0; only the structural ones
-    if ``structural_only``) crosses into Re lam_tau >= 0, bisected to ``tol`` in u_bar."""
+    point: the lowest u_bar in [u_bar[0], u_bar[-1]] where a branch (only the structural ones if ``structural_only``)
+    crosses into Re lam_tau >= 0 with 0 <= omega_bar <= model.omega_bar_max, bisected to ``tol`` in u_bar.
+
+    Crossings at negative frequency (the lower half-plane of a complex-shift model), above omega_bar_max or that are
+    discontinuous (two branches exchanging identity) are not flutter; they are listed in RootLocus.ignored."""
     u = np.asarray(u_bar, float).ravel()
     if u.size < 2 or not np.all(np.isfinite(u)) or np.any(u <= 0) or np.any(np.diff(u) <= 0):
         raise ValueError("u_bar needs >= 2 finite, positive, increasing values")
     if not (np.isfinite(tol) and tol > 0):
         raise ValueError("tol must be > 0")
-    u0, lam0, flags = _start(model, u[0])
+    state, flags, _ = _start(model, u[0])
     nstruct = int(flags.sum())
     watch = np.arange(nstruct)
-    ev = _track(model, u0, lam0, None, u, watch)
+    ev = np.empty((u.size, state[1].size), complex)
+    ev[0] = state[1]
+    ev[1:], _ = _track(model, state, u[1:], watch)
     cand = np.arange(nstruct) if structural_only else np.arange(ev.shape[1])
-    unstable0 = tuple(int(b) for b in cand if ev[0, b].real >= 0.0 and ev[0, b].imag >= 0.0)
+    unstable0 = tuple(int(b) for b in cand if ev[0, b].real >= 0.0)
     cand = [b for b in cand if b not in unstable0]
-    flutter = None
+    flutter, ignored = None, []
     for u_lin, i, b in _crossings(u, ev, cand):
-        us, ls = _bisect(model, u[i], ev[i, b], u[i + 1], ev[i + 1, b], tol)
+        if flutter is not None and u[i] > flutter.reduced_velocity:
+            break  # crossings are sorted by their linear estimate; the bisection stays within [u_i, u_i+1]
+        us, ls, jump = _bisect(model, u[i], ev[i, b], u[i + 1], ev[i + 1, b], tol)
+        wb = 2.0 * ls.imag / us
+        why = None
+        if jump > _JUMP * (1.0 + abs(ls)):
+            why = "discontinuous (branches exchange identity)"
+        elif ls.imag < 0.0:
+            why = "negative frequency"
+        elif wb > model.omega_bar_max:
+            why = f"omega_bar = {wb:.3g} above the model's validity {model.omega_bar_max:g}"
+        if why is not None:
+            ignored.append({"u_bar": float(us), "branch": b, "omega_bar": float(wb), "reason": why})
+            continue
         fp = _flutter_point(model, us, ls, b, flags[b])
         if flutter is None or fp.reduced_velocity < flutter.reduced_velocity:
             flutter = fp
-        # crossings are sorted by their linear estimate; bisection can only move within [u_i, u_i+1]
-        if flutter is not None and u[i] > flutter.reduced_velocity:
-            break
     return RootLocus(u, ev, flags, flutter, (float(u[0]), float(u[-1])), unstable0,
-                     model.section.wind_off_frequencies())
+                     model.section.wind_off_frequencies(), tuple(ignored))
 
 
 def default_u_hi(section: TypicalSection) -> float:
