@@ -1,0 +1,359 @@
+"""Flutter boundary against Mach number: independent points (core.case.run_case each), run serially, on local Dask
+worker processes or on an existing dask.distributed cluster, with every finished point appended to a CSV file at
+once (flushed and fsynced), so a crash loses nothing finished and a rerun skips the finished points.
+
+CSV columns: COLUMNS. ``status`` is one of
+
+* ``flutter``         a branch crosses Re = 0 below u_max: reduced_velocity, speed_index, frequency_ratio, omega_bar;
+* ``no-flutter``      none does: ``message`` says 'no flutter below u_bar = X' (X = u_max);
+* ``no-convergence``  the steady flow did not converge (message: the solver's) -- reported, never dropped;
+* ``error``           anything else that failed in the point (message: the exception); a rerun retries these.
+
+The case columns (CASE_COLUMNS: airfoil, alpha, grid, ...) identify the boundary: a rerun into a file that holds rows
+of another case is refused (so two boundaries never mix in one file).
+
+Workers on an external cluster need eigenfoil importable (installed); the airfoil travels as coordinates.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import socket
+import time
+import traceback
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .typical_section import TypicalSection
+
+__all__ = ["BoundaryCase", "COLUMNS", "CASE_COLUMNS", "compute_point", "read_rows", "run_boundary", "parse_mach",
+           "SchedulerError", "dip", "SCHEDULER_TIMEOUT", "flutter_boundary", "connect"]
+
+SCHEDULER_TIMEOUT = 8.0  # seconds to reach an existing scheduler (the whole error must come within 10 s)
+MAX_POINTS = 1000
+
+CASE_COLUMNS = ("airfoil", "alpha", "grid", "radius", "states", "shift", "structure", "u_max")
+RESULT_COLUMNS = ("mach", "status", "reduced_velocity", "speed_index", "frequency_ratio", "omega_bar", "branch",
+                  "structural_branch", "steady_cl", "max_local_mach", "newton_steps", "steady_seconds",
+                  "linearise_seconds", "rom_seconds", "locus_seconds", "total_seconds", "worker", "message")
+COLUMNS = RESULT_COLUMNS + CASE_COLUMNS
+RETRY_STATUSES = ("error",)
+
+
+class SchedulerError(RuntimeError):
+    """The Dask scheduler could not be reached (or the cluster could not be started)."""
+
+
+@dataclass(frozen=True)
+class BoundaryCase:
+    """Everything but the Mach number of one boundary point. airfoil: a core.geometry.Airfoil (pickled to the
+    workers as coordinates); grid: (ni, nj); u_max: upper end of the flutter search (None: 4 sqrt(mu))."""
+
+    airfoil: object
+    alpha: float
+    section: TypicalSection
+    grid: tuple = (129, 51)
+    radius: float = 10.0
+    states: int = 73
+    shift: complex = 0.5 + 0.5j
+    u_max: float | None = None
+    u_points: int = 200
+    max_iter: int | None = None
+
+    @property
+    def u_hi(self) -> float:
+        from .aeroelastic import default_u_hi
+
+        return float(self.u_max) if self.u_max is not None else default_u_hi(self.section)
+
+    def key(self) -> dict:
+        """The CASE_COLUMNS values as they are written to (and compared in) the CSV."""
+        s = self.section
+        structure = (f"a={_g(s.a)};x_alpha={_g(s.x_alpha)};r_alpha2={_g(s.r_alpha2)};mu={_g(s.mu)};"
+                     f"omega_ratio={_g(s.omega_ratio)}")
+        return {"airfoil": self.airfoil.name, "alpha": _g(self.alpha), "grid": f"{self.grid[0]}x{self.grid[1]}",
+                "radius": _g(self.radius), "states": str(int(self.states)),
+                "shift": f"{_g(self.shift.real)},{_g(self.shift.imag)}", "structure": structure,
+                "u_max": _g(self.u_hi)}
+
+
+def _g(x) -> str:
+    return repr(float(x))
+
+
+def _fmt(x) -> str:
+    if x is None:
+        return ""
+    if isinstance(x, (bool, np.bool_)):
+        return "true" if x else "false"
+    if isinstance(x, (float, np.floating)):
+        return "" if not math.isfinite(x) else repr(float(x))
+    return str(x)
+
+
+def compute_point(case: BoundaryCase, mach: float) -> dict:
+    """One boundary point: the CSV row (strings) of run_case at this Mach number. Never raises for a failed point
+    (status no-convergence / error); single-threaded BLAS (many small dense products, one sparse LU)."""
+    from .case import run_case
+    from .eigenmodes import blas_threads
+    from .steady import ConvergenceError
+
+    t0 = time.perf_counter()
+    row = {c: "" for c in COLUMNS}
+    row.update(case.key())
+    row["mach"] = _g(mach)
+    row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
+    opts = {} if case.max_iter is None else {"max_iter": int(case.max_iter)}
+    try:
+        with blas_threads(1):
+            u = np.linspace(0.5, case.u_hi, int(case.u_points))
+            c = run_case(case.airfoil, mach, case.alpha, grid=tuple(case.grid), radius=case.radius,
+                         section=case.section, states=case.states, shift=case.shift, u_bar=u,
+                         steady_options=opts)
+    except ConvergenceError as exc:
+        row.update(status="no-convergence", message=" ".join(str(exc).split()),
+                   newton_steps=str(len(exc.history)), total_seconds=_fmt(time.perf_counter() - t0))
+        return row
+    except Exception as exc:  # noqa: BLE001 (a point's failure is its row, never the whole boundary's)
+        msg = " ".join(f"{type(exc).__name__}: {exc}".split())
+        row.update(status="error", message=msg, total_seconds=_fmt(time.perf_counter() - t0))
+        return row
+    t = c.timings
+    row.update(steady_cl=_fmt(c.steady.cl), max_local_mach=_fmt(c.steady.max_mach),
+               newton_steps=str(c.steady.iterations), steady_seconds=_fmt(t["steady"]),
+               linearise_seconds=_fmt(t["linearise"]), rom_seconds=_fmt(t["rom"]), locus_seconds=_fmt(t["locus"]),
+               total_seconds=_fmt(time.perf_counter() - t0))
+    f = c.flutter
+    if f is None:
+        row.update(status="no-flutter", message=c.locus.message)
+    else:
+        row.update(status="flutter", reduced_velocity=_fmt(f.reduced_velocity), speed_index=_fmt(f.speed_index),
+                   frequency_ratio=_fmt(f.frequency_ratio), omega_bar=_fmt(f.omega_bar), branch=str(f.branch),
+                   structural_branch=_fmt(f.structural), message=c.locus.message)
+    return row
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# The CSV file
+# ----------------------------------------------------------------------------------------------------------------------
+
+def read_rows(path) -> list[dict]:
+    """Complete rows of a boundary CSV (a partial last line, from a crash during a write, is ignored)."""
+    p = Path(path)
+    if not p.exists() or p.stat().st_size == 0:
+        return []
+    text = p.read_text()
+    if not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]
+    rows = list(csv.DictReader(io.StringIO(text)))
+    if rows and list(rows[0].keys()) != list(COLUMNS):
+        raise ValueError(f"{p} is not an eigenfoil boundary file (its columns differ)")
+    if not rows and text.strip() and next(csv.reader(io.StringIO(text))) != list(COLUMNS):
+        raise ValueError(f"{p} is not an eigenfoil boundary file (its columns differ)")
+    return rows
+
+
+def _check_existing(path, case: BoundaryCase) -> list[dict]:
+    rows = read_rows(path)
+    key = case.key()
+    for r in rows:
+        diff = [c for c in CASE_COLUMNS if r[c] != key[c]]
+        if diff:
+            raise ValueError(f"{path} holds another boundary ({', '.join(f'{c} = {r[c]}' for c in diff)}); "
+                             "write to another file")
+    return rows
+
+
+class _Writer:
+    """Appends rows to the CSV as they finish (header first if the file is new), each flushed and fsynced."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        text = self.path.read_text() if self.path.exists() else ""
+        if text and not text.endswith("\n"):  # drop a partial row left by a crash
+            with open(self.path, "r+") as fh:
+                fh.truncate(len(text[: text.rfind("\n") + 1].encode()))
+            text = text[: text.rfind("\n") + 1]
+        self.fh = open(self.path, "a", newline="")
+        self.w = csv.DictWriter(self.fh, fieldnames=COLUMNS, lineterminator="\n")
+        if not text:
+            self.w.writeheader()
+            self._sync()
+
+    def _sync(self):
+        self.fh.flush()
+        os.fsync(self.fh.fileno())
+
+    def write(self, row: dict):
+        self.w.writerow(row)
+        self._sync()
+
+    def close(self):
+        self.fh.close()
+
+
+def _sort_file(path):
+    """Rewrite the CSV sorted by Mach number (atomically: a crash leaves the old file)."""
+    rows = read_rows(path)
+    rows.sort(key=lambda r: float(r["mach"]))
+    tmp = Path(str(path) + ".tmp")
+    with open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=COLUMNS, lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# Running the points
+# ----------------------------------------------------------------------------------------------------------------------
+
+def parse_mach(spec: str) -> np.ndarray:
+    """Mach numbers from ``start:stop:step`` (inclusive of stop within step/1000) or a comma list; ValueError for
+    anything else, or values outside 0 < M < 1."""
+    parts = spec.split(":")
+    try:
+        if len(parts) == 3:
+            a, b, h = (float(p) for p in parts)
+            if not all(math.isfinite(v) for v in (a, b, h)) or h <= 0 or b < a:
+                raise ValueError
+            n = int(math.floor((b - a) / h + 1e-3)) + 1
+            if n > MAX_POINTS:
+                raise ValueError(f"at most {MAX_POINTS} Mach numbers, got {n}")
+            vals = np.round(a + h * np.arange(n), 12)
+        elif len(parts) == 1:
+            vals = np.array([float(v) for v in spec.split(",")])
+        else:
+            raise ValueError
+    except ValueError as exc:
+        extra = f": {exc}" if str(exc) else ""
+        raise ValueError(f"expected start:stop:step with step > 0 (e.g. 0.5:0.85:0.025) or a comma list of Mach "
+                         f"numbers, got {spec!r}{extra}") from None
+    if vals.size == 0 or vals.size > MAX_POINTS:
+        raise ValueError(f"give 1 to {MAX_POINTS} Mach numbers")
+    if not np.all(np.isfinite(vals)) or np.any(vals <= 0) or np.any(vals >= 1):
+        raise ValueError(f"Mach numbers must lie in 0 < M < 1, got {spec!r}")
+    if len(np.unique(vals)) != vals.size:
+        raise ValueError(f"repeated Mach numbers in {spec!r}")
+    return vals
+
+
+def connect(scheduler: str | None, workers: int, n_tasks: int):
+    """A dask.distributed Client: to the scheduler at ``scheduler`` (SchedulerError within SCHEDULER_TIMEOUT if it
+    cannot be reached), else to a new LocalCluster of ``workers`` single-threaded worker processes. Returns
+    (client, cluster or None)."""
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError as exc:
+        raise SchedulerError(f"dask.distributed is not installed ({exc}); install 'dask[distributed]' or use "
+                             "--workers 0 (serial)") from None
+    import logging
+
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT}s", set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise SchedulerError(f"cannot reach the Dask scheduler at {scheduler!r} within "
+                                 f"{SCHEDULER_TIMEOUT:g} s ({' '.join(str(exc).split()) or type(exc).__name__})") \
+                from None
+        return client, None
+    n = max(1, min(int(workers), n_tasks))
+    try:
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=logging.ERROR)
+        client = Client(cluster, set_as_default=False)
+    except Exception as exc:  # noqa: BLE001
+        raise SchedulerError(f"cannot start local Dask workers: {' '.join(str(exc).split())}") from None
+    return client, cluster
+
+
+def run_boundary(case: BoundaryCase, machs, path, scheduler: str | None = None, workers: int | None = None,
+                 progress=None) -> list[dict]:
+    """Compute the flutter boundary at the Mach numbers ``machs`` into the CSV ``path``.
+
+    Finished points already in the file (status other than 'error') are skipped; the others are computed serially
+    in this process (workers = 0), on a LocalCluster of ``workers`` processes (default: min(2, cpu count)), or on
+    the scheduler at ``scheduler``; each row is appended as its point finishes. progress(done, total, row) after each
+    point (row None for the skipped ones at the start). At the end the file is rewritten sorted by Mach number.
+    Returns all rows of the boundary (sorted). ValueError for a file of another boundary; SchedulerError when the
+    cluster cannot be reached."""
+    machs = [float(m) for m in machs]
+    existing = _check_existing(path, case) if path is not None else []
+    done = {round(float(r["mach"]), 12): r for r in existing if r["status"] not in RETRY_STATUSES}
+    todo = [m for m in machs if round(m, 12) not in done]
+    total = len(machs)
+    count = total - len(todo)
+    if progress is not None:
+        progress(count, total, None)
+    if todo:
+        got = []
+        if workers is None:
+            workers = min(2, os.cpu_count() or 1)
+        client = cluster = None
+        if workers > 0 or scheduler:
+            client, cluster = connect(scheduler, workers, len(todo))
+        writer = _Writer(path) if path is not None else None
+        try:
+            if client is None:
+                results = (compute_point(case, m) for m in todo)
+            else:
+                from distributed import as_completed
+
+                futures = [client.submit(compute_point, case, m, pure=False, key=f"eigenfoil-boundary-{m!r}-{k}-"
+                                         f"{os.getpid()}-{time.time_ns()}") for k, m in enumerate(todo)]
+                results = (f.result() for f in as_completed(futures))
+            for row in results:
+                got.append(row)
+                if writer is not None:
+                    writer.write(row)
+                count += 1
+                if progress is not None:
+                    progress(count, total, row)
+        finally:
+            if writer is not None:
+                writer.close()
+            if client is not None:
+                client.close()
+            if cluster is not None:
+                cluster.close()
+    if path is None:
+        return sorted(got if todo else [], key=lambda r: float(r["mach"]))
+    if Path(path).exists():
+        _sort_file(path)
+    want = {round(m, 12) for m in machs}
+    return [r for r in read_rows(path) if round(float(r["mach"]), 12) in want]
+
+
+def dip(rows) -> tuple[float, float] | None:
+    """(Mach, speed index) of the lowest flutter speed index among the rows (the bottom of the transonic dip)."""
+    pts = [(float(r["speed_index"]), float(r["mach"])) for r in rows if r["status"] == "flutter"]
+    if not pts:
+        return None
+    s, m = min(pts)
+    return m, s
+
+
+def flutter_boundary(airfoil, alpha: float, machs, section="isogai-a", grid=(129, 51), radius: float = 10.0,
+                     states: int = 73, shift=0.5 + 0.5j, u_max: float | None = None, path=None,
+                     scheduler: str | None = None, workers: int | None = None, progress=None,
+                     max_iter: int | None = None) -> list[dict]:
+    """Convenience wrapper of run_boundary: airfoil a name, file or Airfoil; section a preset name or TypicalSection;
+    machs an array or a 'start:stop:step' string; path None keeps the rows in memory only (no CSV)."""
+    from .case import resolve_section
+    from .geometry import Airfoil, load_airfoil
+    from .steady import FlowCondition
+
+    sec = resolve_section(section)
+    m = parse_mach(machs) if isinstance(machs, str) else np.asarray(machs, float).ravel()
+    for mm in m:
+        FlowCondition(float(mm), alpha)
+    foil = airfoil if isinstance(airfoil, Airfoil) else load_airfoil(str(airfoil))
+    case = BoundaryCase(foil, float(alpha), sec, tuple(int(v) for v in grid), float(radius), int(states),
+                        complex(shift), u_max, max_iter=max_iter)
+    return run_boundary(case, m, path, scheduler=scheduler, workers=workers, progress=progress)
