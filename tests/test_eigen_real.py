@@ -1,0 +1,300 @@
+"""Eigenmodes and reduced-order models on the REAL linearised operators (core.aero_rom, eigenfoil eigen, eigenfoil
+response --method eigen|arnoldi), on a 33x13 grid (N = 446 unknowns, state space 892) so that the whole file runs in
+well under a minute.
+
+Case: NACA 64A010, M = 0.79, alpha = 0, pitch about the quarter chord (the paper's ROM case, coarse grid).
+References, independent of the Krylov code:
+* eigenvalues: scipy.linalg.eigvals of the 2N x 2N state-space pencil (8), calA = [[A1, A0], [I, 0]],
+  calB = [[A2, 0], [0, I]], built here from A0, A1, A2 (dense QZ of the whole pencil);
+* residuals: ||Q(lam) x|| / ||x|| recomputed here from the sparse matrices, for the right and the left vectors;
+* responses: core.unsteady.frequency_response (one sparse LU of (7) per frequency, no pencil, no state space).
+"""
+from __future__ import annotations
+
+import io
+import json
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+from scipy.optimize import linear_sum_assignment
+
+from core import aero_rom
+from core.eigenmodes import blas_threads, box, circle
+from core.geometry import load_airfoil
+from core.grid import make_ogrid
+from core.steady import solve_steady
+from core.unsteady import frequency_response, linearise
+from explorer import cli
+
+MACH, ALPHA, AXIS, GRID = 0.79, 0.0, 0.25, (33, 13)
+W = np.linspace(0.0, 2.0, 21)
+EIG_TOL = 1e-8  # acceptance: Krylov eigenvalues vs dense QZ, and eigenvector residuals
+ROM1 = circle(0.0, 0.5, 0.8)
+ROM2_SHIFT, ROM2_BOX = 0.75 + 1.0j, box(-1.0, 0.05, -0.25, 2.25)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def single_threaded_blas():
+    with blas_threads(1):
+        yield
+
+
+@pytest.fixture(scope="module")
+def ops():
+    grid = make_ogrid(load_airfoil("naca64a010"), *GRID, 10.0)
+    return linearise(solve_steady(grid, MACH, ALPHA), AXIS)
+
+
+@pytest.fixture(scope="module")
+def dense_eigenvalues(ops):
+    """All finite eigenvalues of (8) by dense QZ (scipy.linalg.eigvals of the whole 2N x 2N pencil)."""
+    n = ops.size
+    A0, A1, A2 = (A.toarray() for A in (ops.A0, ops.A1, ops.A2))
+    I, Z = np.eye(n), np.zeros((n, n))
+    lam = sla.eigvals(np.block([[A1, A0], [I, Z]]), np.block([[A2, Z], [Z, I]]))
+    return lam[np.isfinite(lam)]
+
+
+@pytest.fixture(scope="module")
+def direct(ops):
+    r = frequency_response(ops, W)
+    return np.stack([np.stack([r[m].cl, r[m].cm], 1) for m in aero_rom.MOTIONS], -1)  # (F, load, motion)
+
+
+def residual(ops, lam, X, transpose=False):
+    mats = [A.T if transpose else A for A in (ops.A0, ops.A1, ops.A2)]
+    R = mats[0] @ X + (mats[1] @ X) * lam - (mats[2] @ X) * lam**2
+    return np.linalg.norm(R, axis=0) / np.linalg.norm(X, axis=0)
+
+
+def rel_err(Y, Yref):
+    """Per frequency: max over loads and motions of |Y - Yref|, relative to max |Yref| of that load and motion."""
+    return (np.abs(Y - Yref) / np.abs(Yref).max(axis=0)).max(axis=(1, 2))
+
+
+# ----------------------------------------------------------------------------------------------- eigenvalues
+
+
+@pytest.mark.parametrize("region, shift", [(ROM1, None), (ROM2_BOX, ROM2_SHIFT), (box(-0.6, 0.0, -0.3, 0.3), None)],
+                         ids=["rom1-circle", "rom2-box", "box-on-real-axis"])
+def test_krylov_region_equals_dense_qz(ops, dense_eigenvalues, region, shift):
+    spec = aero_rom.spectrum(ops, region, shift)
+    assert spec.complete, spec.reason
+    lam = np.asarray(spec.eigenvalues)
+    ref = dense_eigenvalues
+    # dense eigenvalues clearly inside (away from the edge, where rounding decides) must all be found ...
+    near_edge = 1e-6
+    if hasattr(region, "radius"):
+        depth = region.radius - np.abs(ref - region.center)
+    else:
+        depth = np.minimum.reduce([ref.real - region.x0, region.x1 - ref.real, ref.imag - region.y0,
+                                   region.y1 - ref.imag])
+    inside = ref[depth > near_edge]
+    assert inside.size >= 10
+    D = np.abs(inside[:, None] - lam[None, :])
+    r, c = linear_sum_assignment(D)
+    assert r.size == inside.size
+    assert D[r, c].max() < EIG_TOL * (1 + np.abs(inside[r]).max())
+    # ... and nothing else: every Krylov eigenvalue is a dense one, inside or on the edge
+    assert len(spec) - inside.size == np.count_nonzero(np.abs(depth) <= near_edge)
+    assert np.abs(lam[:, None] - ref[None, :]).min(axis=1).max() < EIG_TOL
+    # residuals, recomputed here: right and left eigenvectors
+    assert residual(ops, lam, np.asarray(spec.right)).max() < EIG_TOL
+    assert residual(ops, lam, np.asarray(spec.left), transpose=True).max() < EIG_TOL
+    assert np.max(spec.residuals_abs) < EIG_TOL and np.max(spec.left_residuals_abs) < EIG_TOL
+    # biorthogonal, normalised y_i^T calB x_i = psi^T (2 lam A2 - A1) x = 1
+    X, P = np.asarray(spec.right), np.asarray(spec.left)
+    Mx = (lam[:, None] + lam[None, :]) * (P.T @ (ops.A2 @ X)) - P.T @ (ops.A1 @ X)
+    assert np.abs(Mx - np.eye(len(lam))).max() < 1e-6
+
+
+def test_counts_and_conjugate_symmetry(ops, dense_eigenvalues):
+    spec = aero_rom.spectrum(ops, circle(0.0, 0.0, 2.0), left=False)
+    assert spec.complete
+    ref = dense_eigenvalues
+    for r in (1.0, 2.0):
+        rim = np.abs(np.abs(ref) - r) < 1e-9
+        assert not np.any(rim)
+        assert spec.count_abs_lt(r) == np.count_nonzero(np.abs(ref) < r)
+    lam = np.asarray(spec.eigenvalues)  # a real pencil: the spectrum is symmetric about the real axis
+    assert np.abs(lam.conj()[:, None] - lam[None, :]).min(axis=1).max() < 1e-8
+
+
+def test_unconverged_region_warns_and_names_the_reason(ops):
+    with pytest.warns(aero_rom.KrylovWarning, match="NOT complete.*maximum"):
+        spec = aero_rom.spectrum(ops, circle(0.0, 0.0, 2.0), left=False, max_request=20)
+    assert not spec.complete
+
+
+@pytest.mark.parametrize("kind, values, words", [
+    ("circle", [0, 0.5, 0.0], "empty"), ("circle", [0, 0.5, -1], "empty"), ("box", [0, -1, 0, 1], "empty"),
+    ("box", [0, 1, 2, 1], "empty"), ("count", [0], "positive"), ("circle", [0, float("nan"), 1], "finite"),
+    ("box", [0, 1, 0], "needs 4"), ("ellipse", [1], "unknown"),
+])
+def test_bad_regions(kind, values, words):
+    with pytest.raises(ValueError, match=words):
+        aero_rom.parse_region(kind, values)
+
+
+def test_bad_model_options(ops):
+    with pytest.raises(ValueError, match="states must be >= 1"):
+        aero_rom.arnoldi(ops, states=0)
+    with pytest.raises(ValueError, match="finite"):
+        aero_rom.arnoldi(ops, shift=complex("nan+1j"))
+    with pytest.raises(ValueError, match="corrections"):
+        aero_rom.eigen(ops, corrections=-1)
+    with pytest.raises(ValueError, match="unknown reduced-order model"):
+        aero_rom.build(ops, "pod")
+
+
+# ----------------------------------------------------------------------------------------------- ROMs vs direct
+
+
+def test_arnoldi_with_a_full_krylov_space_is_exact(ops, direct):
+    """The wiring of the real b, T0, T1, d (both motions, both loads): exact once the space is large enough."""
+    rom = aero_rom.arnoldi(ops, states=400, shift=0.5 + 0.5j)
+    assert rel_err(rom.coefficients(W), direct).max() < 1e-9
+    r = rom.response(W)
+    for k, m in enumerate(aero_rom.MOTIONS):
+        np.testing.assert_allclose(r[m].cl, direct[:, 0, k], rtol=0, atol=1e-9 * np.abs(direct[:, 0, k]).max())
+        np.testing.assert_allclose(r[m].cm, direct[:, 1, k], rtol=0, atol=1e-9 * np.abs(direct[:, 1, k]).max())
+        assert r[m].method == "arnoldi" and r[m].n_states == 400
+
+
+def test_arnoldi_matches_moments_near_the_shift(ops, direct):
+    """Moment matching about s = 0.5 + 0.5j: with 200 states the error is smallest where |j w - s| is small."""
+    err = rel_err(aero_rom.arnoldi(ops, states=200).coefficients(W), direct)
+    near = (W >= 0.3) & (W <= 0.8)  # |j w - s| <= 0.58
+    assert err[near].max() < 1e-8
+    assert err.max() > 1e3 * err[near].max()  # and grows away from the shift (it is a reduced model)
+
+
+def test_eigenmode_rom_error_follows_the_neglected_mode_bound(ops, direct):
+    """ROM1 (circle 0.5j, 0.8; Nc = 5): error below half of (|j w - s| / R)^Nc (equation 30), R = 0.8."""
+    rom = aero_rom.eigen(ops, region=ROM1, corrections=5)
+    assert rom.spectrum.complete and rom.model.info["n_modes"] == len(rom.spectrum) > 30
+    err = rel_err(rom.coefficients(W), direct)
+    factor = (np.abs(1j * W - 0.5j) / 0.8) ** 5
+    ok = factor < 1
+    assert np.all(err[ok] <= 0.5 * factor[ok] + 1e-9), np.c_[W[ok], err[ok], factor[ok]]  # measured: ~0.35
+    assert err[W >= 1.8].min() > 0.05  # beyond its range of validity it is not accurate
+
+
+def test_rom2_box_is_accurate_across_the_band(ops, direct):
+    rom = aero_rom.eigen(ops, region=ROM2_BOX, shift=ROM2_SHIFT, corrections=5)
+    assert rom.spectrum.complete
+    assert rel_err(rom.coefficients(W), direct).max() < 0.05
+
+
+# ----------------------------------------------------------------------------------------------- CLI in-process
+
+
+def run(argv):
+    out, err = io.StringIO(), io.StringIO()
+    code = cli.main(argv, stdout=out, stderr=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+CASE = ["--airfoil", "naca64a010", "--mach", str(MACH), "--alpha", str(ALPHA), "--grid", "33x13"]
+
+
+def test_cli_eigen_json_equals_the_api(ops):
+    code, out, err = run(["eigen", *CASE, "--circle", "0,0.5,0.8", "--json"])
+    assert code == 0 and err == "", err
+    r = json.loads(out)
+    for key in ("eigenvalues", "residuals", "left_residuals", "count_abs_lt_1", "count_abs_lt_2", "seconds",
+                "complete", "shift", "region", "n_unknowns"):
+        assert key in r
+    spec = aero_rom.spectrum(ops, ROM1)
+    lam = np.array([complex(a, b) for a, b in r["eigenvalues"]])
+    assert r["complete"] and r["count"] == len(spec) == lam.size and r["n_unknowns"] == ops.size
+    assert np.abs(lam[:, None] - np.asarray(spec.eigenvalues)[None, :]).min(axis=1).max() < 1e-10
+    assert max(r["residuals"]) < EIG_TOL and max(r["left_residuals"]) < EIG_TOL
+    assert r["count_abs_lt_1"] == np.count_nonzero(np.abs(lam) < 1)
+    assert r["shift"] == [0.0, 0.5] and r["region"] == {"kind": "circle", "values": [0.0, 0.5, 0.8]}
+
+
+def test_cli_eigen_text_and_count():
+    code, out, err = run(["eigen", *CASE, "--count", "12", "--shift", "0,1"])
+    assert code == 0 and err == ""
+    assert "12 eigenvalues" in out and "shift 0+1j" in out and "Re lambda" in out
+    assert len([ln for ln in out.splitlines() if ln[:5].strip().isdigit()]) == 12
+
+
+@pytest.mark.parametrize("method, extra, n_states", [
+    ("arnoldi", ["--states", "60", "--shift", "0.5,0.5"], 60),
+    ("eigen", ["--box=-1,0.05,-0.25,2.25", "--shift", "0.75,1", "--corrections", "5"], None),
+])
+def test_cli_response_methods_equal_the_api(ops, method, extra, n_states):
+    code, out, err = run(["response", *CASE, "--motion", "plunge", "--omega", "0:2:5", "--method", method, *extra,
+                          "--json"])
+    assert code == 0 and err == "", err
+    r = json.loads(out)
+    assert r["method"] == method and r["build_seconds"] > 0 and r["states"] >= 1
+    if method == "arnoldi":
+        rom = aero_rom.arnoldi(ops, 60, 0.5 + 0.5j)
+    else:
+        rom = aero_rom.eigen(ops, region=ROM2_BOX, shift=ROM2_SHIFT, corrections=5)
+    assert r["states"] == (n_states or rom.states)
+    y = rom.response(np.linspace(0, 2, 5))["plunge"]
+    cl = np.array([complex(a, b) for a, b in r["cl"]])
+    cm = np.array([complex(a, b) for a, b in r["cm"]])
+    np.testing.assert_allclose(cl, y.cl, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(cm, y.cm, rtol=1e-9, atol=1e-12)
+
+
+@pytest.fixture
+def no_heavy_work(monkeypatch):
+    """Bad input must be rejected before the steady solve or the linearisation."""
+    import core.steady
+    import core.unsteady
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("heavy work started on bad input")
+
+    for module, name in ((core.steady, "solve_steady"), (core.unsteady, "linearise")):
+        monkeypatch.setattr(module, name, forbidden)
+
+
+RESP = ["response", *CASE, "--motion", "pitch", "--omega", "0:1:3"]
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["eigen", *CASE], "one of the arguments --circle --box --count is required"),
+    (["eigen", *CASE, "--circle", "0,0.5,0"], "--circle: the circle is empty"),
+    (["eigen", *CASE, "--box=0,-1,0,1"], "--box: the box is empty"),
+    (["eigen", *CASE, "--circle", "0,0.5"], "--circle: expected 3"),
+    (["eigen", *CASE, "--count", "0"], "--count: count must be a positive integer"),
+    (["eigen", *CASE, "--count", "two"], "--count: expected a positive integer"),
+    (["eigen", *CASE, "--circle", "0,0.5,1", "--shift", "a,b"], "--shift: expected 2"),
+    (["eigen", *CASE, "--circle", "0,0.5,1", "--shift", "nan,1"], "--shift: must be finite"),
+    (["eigen", *CASE, "--circle", "0,0.5,1", "--box", "0,1,0,1"], "not allowed with argument"),
+    ([*RESP, "--method", "arnoldi", "--states", "0"], "--states: must be between 1"),
+    ([*RESP, "--method", "arnoldi", "--shift", "1"], "--shift: expected 2"),
+    ([*RESP, "--method", "arnoldi", "--corrections", "3"], "--corrections: only with --method eigen"),
+    ([*RESP, "--method", "eigen", "--states", "30"], "--states: only with --method arnoldi"),
+    ([*RESP, "--method", "eigen", "--corrections", "-1"], "--corrections: must be between 0"),
+    ([*RESP, "--method", "eigen", "--circle", "0,0,-2"], "--circle: the circle is empty"),
+    ([*RESP, "--shift", "0,1"], "--shift: only with --method eigen or arnoldi"),
+    ([*RESP, "--method", "pod"], "invalid choice"),
+])
+def test_bad_input_is_one_line_exit_2(no_heavy_work, argv, words):
+    code, out, err = run(argv)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and err.startswith("eigenfoil: error: ") and words in err, err
+
+
+def test_cli_warns_when_the_region_is_not_complete(monkeypatch):
+    """A Krylov run stopped early (here: a request cap of 8) is reported on stderr, and complete is false."""
+    import core.eigenmodes
+
+    real = core.eigenmodes.eigenmodes
+
+    def capped(*args, **kwargs):
+        return real(*args, **{**kwargs, "max_request": 8})
+
+    monkeypatch.setattr(aero_rom, "eigenmodes", capped)
+    code, out, err = run(["eigen", *CASE, "--circle", "0,0,2", "--json"])
+    assert code == 0 and not json.loads(out)["complete"]
+    assert err.startswith("eigenfoil: warning: ") and "NOT complete" in err and err.count("\n") == 1
