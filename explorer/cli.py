@@ -121,9 +121,15 @@ def build_parser() -> argparse.ArgumentParser:
     rom_cli.add_response_options(rs, RESPONSE_METHODS)
     rs.set_defaults(func=cmd_response)
     rom_cli.add_eigen_parser(sub, _add_case_arguments)
+    from explorer import flutter_cli  # eigenfoil flutter / boundary (core/aeroelastic.py, core/boundary.py)
+
+    flutter_cli.add_subcommands(sub, _add_case_arguments)
     from explorer import record_cli  # eigenfoil record / view: Rerun recordings (explorer/recording.py)
 
     record_cli.add_subcommands(sub)
+    from explorer import explore_cli  # eigenfoil explore: the browser explorer (explorer/app.py)
+
+    explore_cli.add_subcommand(sub, InputError)
     return parser
 
 
