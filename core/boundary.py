@@ -33,7 +33,7 @@ from .typical_section import TypicalSection
 __all__ = ["BoundaryCase", "COLUMNS", "CASE_COLUMNS", "compute_point", "read_rows", "run_boundary", "parse_mach",
            "SchedulerError", "dip", "SCHEDULER_TIMEOUT", "flutter_boundary", "connect"]
 
-SCHEDULER_TIMEOUT = 8.0  # seconds to reach an existing scheduler (the whole error must come within 10 s)
+SCHEDULER_TIMEOUT = 5.0  # seconds to reach an existing scheduler (the whole error must come within 10 s)
 MAX_POINTS = 1000
 
 CASE_COLUMNS = ("airfoil", "alpha", "grid", "radius", "states", "shift", "structure", "u_max")
@@ -244,6 +244,50 @@ def parse_mach(spec: str) -> np.ndarray:
     return vals
 
 
+def _probe(address: str, timeout: float = SCHEDULER_TIMEOUT) -> None:
+    """Ask the process at ``address`` who it is (one RPC in a private event loop, bounded by ``timeout``);
+    SchedulerError unless a Dask scheduler answers. A failed Client would instead leave an object whose clean-up
+    blocks the exit for another 16 s."""
+    import asyncio
+
+    from distributed.core import rpc
+
+    async def ask():
+        r = rpc(address, timeout=timeout)
+        try:
+            return await r.identity()
+        finally:
+            await r.close_rpc()
+
+    try:
+        from distributed.comm import parse_address
+        from distributed.comm.addressing import parse_host_port
+
+        scheme, loc = parse_address(address)
+    except Exception as exc:  # noqa: BLE001
+        raise SchedulerError(f"invalid scheduler address {address!r}: {' '.join(str(exc).split())}") from None
+    if scheme == "tcp":  # a refused or unroutable TCP address fails here at once, not after the RPC's retries
+        try:
+            host, port = parse_host_port(loc)
+            socket.create_connection((host, port), timeout=timeout).close()
+        except Exception as exc:  # noqa: BLE001
+            raise SchedulerError(f"cannot reach the Dask scheduler at {address!r}: "
+                                 f"{' '.join(str(exc).split()) or type(exc).__name__}") from None
+    try:
+        info = asyncio.run(asyncio.wait_for(ask(), timeout))
+    except (asyncio.TimeoutError, TimeoutError):
+        raise SchedulerError(f"cannot reach the Dask scheduler at {address!r}: no answer within {timeout:g} s") \
+            from None
+    except OSError as exc:
+        raise SchedulerError(f"cannot reach the Dask scheduler at {address!r}: "
+                             f"{' '.join(str(exc).split())[:200]}") from None
+    except Exception as exc:  # noqa: BLE001 (something answered, but not in the Dask protocol)
+        raise SchedulerError(f"{address!r} does not answer as a Dask scheduler (handshake failed: "
+                             f"{type(exc).__name__})") from None
+    if not isinstance(info, dict) or info.get("type") != "Scheduler":
+        raise SchedulerError(f"{address!r} answered but is not a Dask scheduler")
+
+
 def connect(scheduler: str | None, workers: int, n_tasks: int):
     """A dask.distributed Client: to the scheduler at ``scheduler`` (SchedulerError within SCHEDULER_TIMEOUT if it
     cannot be reached), else to a new LocalCluster of ``workers`` single-threaded worker processes. Returns
@@ -256,12 +300,12 @@ def connect(scheduler: str | None, workers: int, n_tasks: int):
     import logging
 
     if scheduler:
+        _probe(scheduler)  # SchedulerError within SCHEDULER_TIMEOUT, before any Client exists
         try:
             client = Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT}s", set_as_default=False)
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise SchedulerError(f"cannot reach the Dask scheduler at {scheduler!r} within "
-                                 f"{SCHEDULER_TIMEOUT:g} s ({' '.join(str(exc).split()) or type(exc).__name__})") \
-                from None
+        except Exception as exc:  # noqa: BLE001
+            raise SchedulerError(f"cannot connect to the Dask scheduler at {scheduler!r}: "
+                                 f"{' '.join(str(exc).split()) or type(exc).__name__}") from None
         return client, None
     n = max(1, min(int(workers), n_tasks))
     try:
@@ -307,7 +351,7 @@ def run_boundary(case: BoundaryCase, machs, path, scheduler: str | None = None, 
 
                 futures = [client.submit(compute_point, case, m, pure=False, key=f"eigenfoil-boundary-{m!r}-{k}-"
                                          f"{os.getpid()}-{time.time_ns()}") for k, m in enumerate(todo)]
-                results = (f.result() for f in as_completed(futures))
+                results = (f.result() for f in as_completed(futures, loop=client.loop))
             for row in results:
                 got.append(row)
                 if writer is not None:
