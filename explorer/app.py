@@ -1097,7 +1097,7 @@ class Explorer:
                                       visible=self.show_airfoil_in.value)
             h["airfoil_ref"] = sc.add_glb("/mode_airfoil", unlit_glb(self.meshes["airfoil"]),
                                           position=tuple(MODE_OFFSET), visible=self.show_mode_in.value)
-            h["grid"] = sc.add_line_segments("/grid", grid_segments(g), colors=(120, 120, 120), line_width=1.0,
+            h["grid"] = sc.add_line_segments("/grid", grid_segments(g), colors=(120, 120, 120), thickness=1.0, thickness_units="screen",
                                              visible=self.show_grid_in.value)
             h["mach_label"] = sc.add_label("/labels/mach", f"local Mach number, {an.spec.describe()}",
                                            position=(0.5, VIEW_RADIUS + 0.2, 0.0))

@@ -127,6 +127,9 @@ def build_parser() -> argparse.ArgumentParser:
     from explorer import record_cli  # eigenfoil record / view: Rerun recordings (explorer/recording.py)
 
     record_cli.add_subcommands(sub)
+    from explorer import explore_cli  # eigenfoil explore: the browser explorer (explorer/app.py)
+
+    explore_cli.add_subcommand(sub, InputError)
     return parser
 
 

@@ -1,0 +1,121 @@
+"""``eigenfoil explore``: serve the browser explorer (explorer/app.py) for one case.
+
+    eigenfoil explore [--airfoil A] [--mach M] [--alpha DEG] [--structure isogai-a] [--grid 129x51] [--radius 10]
+                      [--method arnoldi|eigenmode] [--states K] [--shift RE,IM] [--host 127.0.0.1] [--port 8080]
+
+The server starts at once and prints its address on stdout; the case is computed in the background (progress on
+stderr and in the page). It serves until Ctrl-C (or SIGTERM). It listens on 127.0.0.1 unless --host says otherwise,
+and then prints a warning: the explorer has no authentication. If the port is taken, viser takes the next free one;
+the address printed is the real one.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import signal
+import sys
+import threading
+from typing import TextIO
+
+LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
+
+
+def add_subcommand(sub, case_error) -> None:
+    """Register ``explore`` on the subparsers of explorer/cli.py (case_error: its InputError class)."""
+    p = sub.add_parser(
+        "explore",
+        help="serve the browser explorer of a case (viser): live ROM, root locus and flutter",
+        description="Compute a case (steady flow, linearised operators about the elastic axis, direct reference "
+        "response) and serve an interactive viewer: Mach field, eigenmodes, reduced-order model with live sliders "
+        "for the method, shift, states and corrections, frequency response against the direct solution, root "
+        "locus and flutter point of the typical section, the airfoil moving with the aeroelastic eigenvector.",
+        epilog="Exit codes: 0 ok (stopped with Ctrl-C), 2 bad input.",
+    )
+    p.add_argument("--airfoil", default="naca64a010", metavar="NAME|FILE",
+                   help="NACA 4-digit code, naca64a010 (default), naca64a010-tr903, mbba3, or a coordinate file")
+    p.add_argument("--mach", type=float, default=0.75, metavar="M", help="free-stream Mach number (default 0.75)")
+    p.add_argument("--alpha", type=float, default=1.0, metavar="DEG", help="angle of attack, degrees (default 1)")
+    p.add_argument("--structure", default="isogai-a", metavar="PRESET",
+                   help="typical-section preset (default isogai-a: a = -2, x_alpha = 1.8, r_alpha^2 = 3.48, mu = 60)")
+    p.add_argument("--grid", default="129x51", metavar="NIxNJ", help="O-grid nodes (default 129x51)")
+    p.add_argument("--radius", type=float, default=10.0, metavar="R", help="outer radius in chords (default 10)")
+    p.add_argument("--method", default="arnoldi", choices=("arnoldi", "eigenmode"), help="initial ROM method")
+    p.add_argument("--states", type=int, default=40, metavar="K", help="initial Arnoldi-Ritz states (default 40)")
+    p.add_argument("--shift", default="0.5,0.5", metavar="RE,IM", help="initial complex shift (default 0.5,0.5)")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="address to listen on (default 127.0.0.1; any other address is reachable by others: a "
+                   "warning is printed)")
+    p.add_argument("--port", type=int, default=8080, help="port (default 8080; the next free one if taken)")
+    p.set_defaults(func=lambda args, out, err: cmd_explore(args, out, err, case_error))
+
+
+def _specs(args, InputError):
+    from core.grid import GridError, parse_grid
+    from core.steady import FlowCondition
+    from explorer.app import CaseSpec, RomSpec, section_for
+    from explorer.cli import _airfoil
+
+    for name in ("mach", "alpha", "radius"):
+        if not math.isfinite(getattr(args, name)):
+            raise InputError(f"argument --{name}: must be a finite number, got {getattr(args, name)}")
+    try:
+        FlowCondition(args.mach, args.alpha)
+        grid = parse_grid(args.grid)
+        section_for(args.structure)
+        _airfoil(args.airfoil)
+    except (GridError, ValueError) as exc:
+        raise InputError(" ".join(str(exc).split())) from None
+    except Exception as exc:  # AirfoilError and the like
+        raise InputError(" ".join(str(exc).split()) or type(exc).__name__) from None
+    if not 2 <= args.radius <= 1000:
+        raise InputError(f"argument --radius: 2 <= R <= 1000 chords, got {args.radius:g}")
+    try:
+        re_s, im_s = (float(v) for v in args.shift.split(","))
+    except ValueError:
+        raise InputError(f"argument --shift: expected RE,IM (two numbers), got {args.shift!r}") from None
+    if not (0 < args.port < 65536):
+        raise InputError(f"argument --port: 1..65535, got {args.port}")
+    try:
+        rom = RomSpec(args.method, complex(re_s, im_s), int(args.states))
+    except ValueError as exc:
+        raise InputError(f"{exc}") from None
+    if not 2 <= args.states <= 160:
+        raise InputError(f"argument --states: 2..160 (the explorer's slider range), got {args.states}")
+    return CaseSpec(args.airfoil, float(args.mach), float(args.alpha), grid, float(args.radius), args.structure), rom
+
+
+def cmd_explore(args: argparse.Namespace, stdout: TextIO, stderr: TextIO, InputError) -> int:
+    case, rom = _specs(args, InputError)
+    if args.host not in LOCAL_HOSTS:
+        stderr.write(f"eigenfoil: warning: serving on {args.host}: anyone who can reach this address can use the "
+                     "explorer (it has no authentication); use --host 127.0.0.1 to keep it local\n")
+        stderr.flush()
+    from explorer.app import Explorer
+
+    last = {"stage": None}
+
+    def progress(stage: str, fraction: float) -> None:
+        key = stage.split(":")[0].split(" ")[0:2]
+        if key != last["stage"] or fraction >= 1.0:
+            last["stage"] = key
+            stderr.write(f"[{100 * fraction:3.0f}%] {stage}\n")
+            stderr.flush()
+
+    done = threading.Event()
+
+    def on_signal(signum, frame):
+        done.set()
+
+    old = signal.signal(signal.SIGTERM, on_signal)
+    ex = Explorer(case, rom, host=args.host, port=args.port, progress=progress)
+    try:
+        stdout.write(f"eigenfoil explorer: {ex.url}  ({case.describe()}; Ctrl-C to stop)\n")
+        stdout.flush()
+        while not done.wait(0.5):
+            pass
+    except KeyboardInterrupt:
+        pass
+    finally:
+        ex.stop()
+        signal.signal(signal.SIGTERM, old)
+    return 0

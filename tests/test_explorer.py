@@ -1,0 +1,378 @@
+"""The browser explorer (explorer/app.py), server side: a real viser server on 127.0.0.1, driven through its GUI
+handles (setting ``handle.value`` runs the callbacks, as a client's change does) and through a raw websocket client.
+Every check compares what the explorer shows with what the core API gives for the same settings.
+
+Small grid (65 x 25), NACA 64A010 at M = 0.75, alpha = 1 deg, Isogai case A (the paper's aeroelastic case).
+"""
+from __future__ import annotations
+
+import logging
+import math
+import os
+import random
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("viser")
+pytest.importorskip("trimesh")
+
+from core import aeroelastic as ae  # noqa: E402
+from core.eigenmodes import QuadraticPencil, blas_threads, count, eigenmodes  # noqa: E402
+from core.rom import arnoldi_rom, eigenmode_rom  # noqa: E402
+from explorer.app import (METHODS, Analysis, CaseSpec, Explorer, RomSpec, branch_state, listening_addresses,  # noqa: E402
+                          u_bar_grid, vg_omegas)
+
+ROOT = Path(__file__).resolve().parents[1]
+CASE = CaseSpec("naca64a010", 0.75, 1.0, (65, 25))
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def single_threaded_blas():
+    with blas_threads(1):
+        yield
+
+
+@pytest.fixture(scope="module")
+def analysis():
+    return Analysis(CASE)
+
+
+@pytest.fixture
+def explorer(analysis):
+    ex = Explorer(analysis=analysis, port=free_port(), animate=False)
+    try:
+        assert ex.wait_idle(60)
+        yield ex
+    finally:
+        ex.stop()
+
+
+def raw_client(ex):
+    """A websocket client speaking viser's protocol (msgpack messages), registered as a client by the server once
+    it has sent its first camera message, as the browser does."""
+    import msgspec
+    import viser
+    from websockets.sync.client import connect
+
+    n0 = len(ex.server.get_clients())
+    ws = connect(f"ws://127.0.0.1:{ex.port}", subprotocols=[f"viser-v{viser.__version__}"], max_size=None,
+                 ping_interval=None)
+
+    def drain():  # read what the server sends, as a browser does (else the connection backs up)
+        try:
+            while True:
+                ws.recv()
+        except Exception:
+            pass
+
+    threading.Thread(target=drain, daemon=True).start()
+    ws.send(msgspec.msgpack.encode({"type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0],
+                                    "position": [0.0, 0.0, 5.0], "fov": 1.0, "near": 0.01, "far": 100.0,
+                                    "image_height": 600, "image_width": 800, "look_at": [0.0, 0.0, 0.0],
+                                    "up_direction": [0.0, 0.0, 1.0]}))
+    t0 = time.time()
+    while len(ex.server.get_clients()) <= n0 and time.time() - t0 < 10:
+        time.sleep(0.02)
+    assert len(ex.server.get_clients()) > n0
+    return ws
+
+
+def send_update(ws, uuid, value):
+    import msgspec
+
+    ws.send(msgspec.msgpack.encode({"type": "GuiUpdateMessage", "uuid": uuid, "updates": {"value": value}}))
+
+
+def api_inputs(an):
+    b, d = ae.rom_inputs(an.ops)
+    return QuadraticPencil(an.ops.A0, an.ops.A1, an.ops.A2), b, d
+
+
+def api_arnoldi(an, k, shift=0.5 + 0.5j):
+    P, b, d = api_inputs(an)
+    return arnoldi_rom(P, b, k, shift=shift, T=an.ops.T0, T1=an.ops.T1, d=d)
+
+
+def api_flutter(an, rom):
+    am = ae.aeroelastic_model(rom, an.section, an.section.elastic_axis)
+    return am, ae.root_locus(am, u_bar_grid(an.section))
+
+
+def trace(fig, name):
+    for t in fig["data"]:
+        if t.get("name") == name:
+            return t
+    raise KeyError(name)
+
+
+def test_case_is_linearised_about_the_elastic_axis(analysis):
+    assert analysis.axis == analysis.section.elastic_axis == -0.5
+    assert analysis.y_direct.shape == (21, 2, 2)
+
+
+def test_initial_state_matches_the_api(explorer, analysis):
+    ex = explorer
+    rom = api_arnoldi(analysis, 40)
+    w = analysis.omega_model
+    np.testing.assert_allclose(ex.view.model.outputs(w), rom.outputs(w), rtol=1e-8, atol=1e-10)
+    # the response plot shows the model (pitch, Re c_l) and the direct solution
+    fig = ex.response_plot.figure
+    np.testing.assert_allclose(trace(fig, "Re c_l model")["y"], rom.outputs(w)[:, 0, 1].real, rtol=1e-8)
+    np.testing.assert_allclose(trace(fig, "Re c_l direct")["y"], analysis.y_direct[:, 0, 1].real, rtol=1e-12)
+    am, locus = api_flutter(analysis, rom)
+    r = ex.readouts
+    assert r["states"] == 40 and r["locus_ready"]
+    assert r["flutter_u_bar"] == pytest.approx(locus.flutter.reduced_velocity, rel=1e-9)
+    assert r["flutter_frequency_ratio"] == pytest.approx(locus.flutter.frequency_ratio, rel=1e-9)
+    vg = ae.vg_from_rom(rom, analysis.section, vg_omegas(), analysis.axis)
+    assert r["vg_u_bar"] == pytest.approx(vg.reduced_velocity, rel=1e-9)
+    assert f"{locus.flutter.reduced_velocity:.4f}" in ex.readout_md.content
+
+
+def test_states_slider_rebuilds_model_plots_and_readouts(explorer, analysis):
+    ex = explorer
+    before = {h: getattr(ex, h).figure.to_json() for h in ("eig_plot", "response_plot", "locus_plot")}
+    ex.states_in.value = 24
+    assert ex.view.n_states == 24 and ex.readouts["states"] == 24
+    rom = api_arnoldi(analysis, 24)
+    w = analysis.omega_model
+    np.testing.assert_allclose(ex.view.model.outputs(w), rom.outputs(w), rtol=1e-8, atol=1e-10)
+    # eigenvalue plot: the Ritz values of the API model near the shift
+    ritz = trace(ex.eig_plot.figure, "Ritz values")
+    shown = np.array(ritz["x"]) + 1j * np.array(ritz["y"])
+    poles = rom.poles()
+    assert all(np.min(np.abs(poles - z)) < 1e-8 * (1 + abs(z)) for z in shown) and len(shown) > 5
+    assert ex.wait_idle(60)
+    am, locus = api_flutter(analysis, rom)
+    assert ex.readouts["flutter_u_bar"] == pytest.approx(locus.flutter.reduced_velocity, rel=1e-9)
+    after = {h: getattr(ex, h).figure.to_json() for h in before}
+    assert all(after[h] != before[h] for h in before)
+    err = np.abs(rom.outputs(analysis.omega_direct) - analysis.y_direct).max(axis=0) / \
+        np.abs(analysis.y_direct).max(axis=0)
+    assert ex.readouts["max_error"] == pytest.approx(err.max(), rel=1e-8)
+
+
+def test_shift_sliders(explorer, analysis):
+    ex = explorer
+    ex.shift_re_in.value = 0.3
+    ex.shift_im_in.value = 0.8
+    assert ex.view.model.shift == pytest.approx(0.3 + 0.8j)
+    rom = api_arnoldi(analysis, 40, 0.3 + 0.8j)
+    np.testing.assert_allclose(ex.view.model.outputs([0.1, 1.0]), rom.outputs([0.1, 1.0]), rtol=1e-8)
+    s = trace(ex.eig_plot.figure, "shift")
+    assert (s["x"][0], s["y"][0]) == pytest.approx((0.3, 0.8))
+
+
+def test_reduced_velocity_slider(explorer, analysis):
+    ex = explorer
+    rom = api_arnoldi(analysis, 40)
+    am, locus = api_flutter(analysis, rom)
+    b = locus.flutter.branch
+    assert ex.branch_in.value == f"branch {b}"  # the fluttering branch is selected by default
+    for u in (3.0, 6.5, 9.0):
+        ex.ubar_in.value = u
+        lam = am.eigen(u)
+        r = ex.readouts
+        assert r["u_bar"] == u and r["speed_index"] == pytest.approx(u / math.sqrt(60.0))
+        z = r["branch_damping"] + 1j * r["branch_frequency_ratio"]
+        assert np.min(np.abs(lam - z)) < 1e-9
+        ref = branch_state(am, locus, u, b)["eigenvalue"]
+        assert z == pytest.approx(ref, abs=1e-12)
+        # the marker of the locus plot sits at that eigenvalue
+        m = [t for t in ex.locus_plot.figure["data"] if t["name"] == f"branch {b}" and t["mode"] == "markers"][0]
+        assert complex(m["x"][0], m["y"][0]) == pytest.approx(z, abs=1e-12)
+        assert f"{u:.2f}" in ex.readout_md.content
+    # beyond flutter the branch is unstable, below it stable
+    ex.ubar_in.value = round(locus.flutter.reduced_velocity + 1.0, 2)
+    assert ex.readouts["branch_damping"] > 0
+    ex.ubar_in.value = round(locus.flutter.reduced_velocity - 1.0, 2)
+    assert ex.readouts["branch_damping"] < 0
+    # the airfoil moves with the branch's eigenvector [h/c, alpha] (alpha = 1 normalisation)
+    mode = ex.vg_now["mode"]
+    assert mode[1] == pytest.approx(1.0)
+    h, a = ex.airfoil_motion(0.0)
+    assert abs(a) > 0
+
+
+def test_eigenmode_method_modes_and_corrections(explorer, analysis):
+    ex = explorer
+    ex.modes_in.value = 30
+    ex.corrections_in.value = 2
+    ex.method_in.value = METHODS["eigenmode"]
+    assert ex.wait_idle(120)
+    m = ex.view.model
+    assert m.kind == "eigenmode" and m.info["n_modes"] == 30 and m.info["n_corrections"] == 2
+    P, b, d = api_inputs(analysis)
+    sp = eigenmodes(P, region=count(30), sigma=0.5 + 0.5j, left=True)
+    np.testing.assert_allclose(np.sort_complex(m.info["eigenvalues"]), np.sort_complex(sp.eigenvalues),
+                               rtol=1e-7, atol=1e-8)
+    rom = eigenmode_rom(P, b, spectrum=sp, n_corrections=2, T=analysis.ops.T0, T1=analysis.ops.T1, d=d)
+    w = analysis.omega_direct
+    np.testing.assert_allclose(m.outputs(w), rom.outputs(w), rtol=1e-6, atol=1e-8)
+    assert ex.readouts["modes"] == 30 and ex.readouts["corrections"] == 2
+    ex.corrections_in.value = 4  # cached spectrum: synchronous
+    assert ex.view.model.info["n_corrections"] == 4
+    assert trace(ex.eig_plot.figure, "eigenvalues")  # the eigenvalue plot names them as eigenvalues
+
+
+def test_refuses_bad_client_values(explorer):
+    """A raw websocket client (as a browser would be) sends values that are not numbers or out of range."""
+    ex = explorer
+    uuid = ex.states_in._impl.uuid
+    k0 = ex.view.n_states
+    ws = raw_client(ex)
+    try:
+        for bad in ("abc", 1e9, -3, 12.5, None, [1, 2], float("nan")):
+            send_update(ws, uuid, bad)
+        send_update(ws, ex.method_in._impl.uuid, "no such method")
+        send_update(ws, uuid, 20)
+        t0 = time.time()
+        while ex.readouts.get("states") != 20 and time.time() - t0 < 20:
+            time.sleep(0.05)
+    finally:
+        ws.close()
+    assert ex.view.n_states == 20 != k0  # the good value got through, the bad ones were refused
+    assert len(ex.refused) == 8 and ex.states_in.value == 20
+    assert ex.readouts["states"] == 20
+    assert urllib.request.urlopen(f"http://127.0.0.1:{ex.port}/", timeout=10).status == 200
+
+
+def test_case_recompute_in_background_latest_wins(explorer, analysis):
+    ex = explorer
+    ex.mach_in.value = 0.72
+    ex.mach_in.value = 0.7  # supersedes 0.72 if that one has not started yet
+    t0 = time.perf_counter()
+    # the page stays responsive while the case is computed
+    assert urllib.request.urlopen(f"http://127.0.0.1:{ex.port}/", timeout=5).status == 200
+    ex.ubar_in.value = 4.0  # a slider on the old case still answers at once
+    assert time.perf_counter() - t0 < 1.5
+    assert ex.wait_idle(120)
+    assert ex.analysis.spec.mach == 0.7 and ex.readouts["case"].startswith("naca64a010 M = 0.7,")
+    from core.steady import solve_steady
+
+    ref = solve_steady(ex.analysis.grid, 0.7, 1.0)
+    assert ex.analysis.steady.cl == pytest.approx(ref.cl, rel=1e-9)
+    assert ex.mach_range[1] == pytest.approx(float(ref.node_mach[:, : ex.analysis.field_rings()].max()))
+    # a failed case (unknown airfoil) is reported and leaves the last good one in place
+    ex.airfoil_in.value = "no-such-airfoil"
+    assert ex.wait_idle(60)
+    assert ex.case_error and "case failed" in ex.status and ex.analysis.spec.mach == 0.7
+
+
+def test_many_clients_and_rapid_changes(explorer, analysis, caplog):
+    """Five websocket clients connected, 200 slider changes from five threads in under 10 s: serialised, the
+    latest value wins, no error logged, the server still answers."""
+    ex = explorer
+    caplog.set_level(logging.WARNING)
+    clients = [raw_client(ex) for _ in range(5)]
+    try:
+        rng = random.Random(0)
+        values = [[rng.randint(8, 40) for _ in range(20)] for _ in range(5)]
+        ubars = [[round(rng.uniform(1, 20), 2) for _ in range(20)] for _ in range(5)]
+
+        def drive(i):  # each client sends its changes over its own websocket, as a dragging browser does
+            for k, u in zip(values[i], ubars[i]):
+                send_update(clients[i], ex.states_in._impl.uuid, k)
+                send_update(clients[i], ex.ubar_in._impl.uuid, u)
+                time.sleep(0.02)
+
+        t0 = time.perf_counter()
+        threads = [threading.Thread(target=drive, args=(i,)) for i in range(5)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        elapsed = time.perf_counter() - t0
+        time.sleep(1.0)  # the last messages are still in flight
+        t1 = time.time()
+        while (ex.readouts.get("states") != ex.states_in.value or ex.readouts.get("u_bar") != ex.ubar_in.value
+               or not ex.worker.wait_idle(0.1)) and time.time() - t1 < 30:
+            time.sleep(0.1)
+        last = ex.states_in.value
+        assert ex.view.n_states == last  # the latest value won
+        assert ex.readouts["u_bar"] == ex.ubar_in.value
+        rom = api_arnoldi(analysis, last)
+        np.testing.assert_allclose(ex.view.model.outputs([0.5]), rom.outputs([0.5]), rtol=1e-8)
+        assert elapsed < 10.0, f"200 changes took {elapsed:.1f} s"
+        assert urllib.request.urlopen(f"http://127.0.0.1:{ex.port}/", timeout=5).status == 200
+    finally:
+        for c in clients:
+            c.close()
+    bad = [r for r in caplog.records if r.levelno >= logging.ERROR]
+    assert not bad, [r.getMessage() for r in bad]
+    assert not ex.errors
+
+
+def test_listens_on_localhost_only(explorer):
+    assert listening_addresses(explorer.port) == ["127.0.0.1"]
+
+
+def test_export(explorer, tmp_path):
+    import trimesh
+
+    ex = explorer
+    out = ex.export(tmp_path)
+    glb = trimesh.load(out["glb"], force="scene")
+    assert set(glb.geometry) >= {"mach", "airfoil", "mode"}
+    mach = trimesh.load(out["ply_mach"], process=False)
+    J = ex.analysis.field_rings()
+    assert len(mach.vertices) == ex.analysis.grid.ni * J
+    assert "recording" in out, ex.errors
+    from rerun.chunk import RrdReader
+
+    paths = {c.entity_path for c in RrdReader(str(out["recording"])).stream().to_chunks()}
+    assert any(p.startswith("/case/steady") for p in paths) and any("locus" in p for p in paths)
+    assert out["state"].exists() and not list(tmp_path.glob("*.part"))
+
+
+def test_cli_explore_serves_on_localhost(tmp_path):
+    port = free_port()
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", PYTHONUNBUFFERED="1")
+    p = subprocess.Popen([sys.executable, "-m", "explorer", "explore", "--grid", "65x25", "--mach", "0.5",
+                          "--port", str(port)], cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True)
+    try:
+        line = ""
+        t0 = time.time()
+        while "eigenfoil explorer:" not in line and time.time() - t0 < 60:
+            line = p.stdout.readline()
+            if not line and p.poll() is not None:
+                break
+        assert f"http://127.0.0.1:{port}" in line, (line, p.stderr.read() if p.poll() is not None else "")
+        assert urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10).status == 200
+        assert listening_addresses(port) == ["127.0.0.1"]
+    finally:
+        p.send_signal(signal.SIGTERM)
+        try:
+            rc = p.wait(30)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            rc = p.wait()
+    assert rc == 0
+
+
+def test_cli_explore_bad_input():
+    from explorer.cli import main
+    import io
+
+    err = io.StringIO()
+    assert main(["explore", "--mach", "1.5"], io.StringIO(), err) == 2 and "Mach" in err.getvalue()
+    err = io.StringIO()
+    assert main(["explore", "--shift", "x"], io.StringIO(), err) == 2 and "--shift" in err.getvalue()
+    err = io.StringIO()
+    assert main(["explore", "--structure", "nope"], io.StringIO(), err) == 2 and "structure" in err.getvalue()
