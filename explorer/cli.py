@@ -353,20 +353,27 @@ def format_steady(airfoil: str, s: dict) -> str:
 RESPONSE_COLUMNS = ("omega", "Re cl", "Im cl", "|cl|", "phase deg", "Re cm", "Im cm")
 
 
+def format_linearised_case(r: dict) -> list[str]:
+    """The airfoil, grid and flow lines of a result about a linearised case (response, eigen)."""
+    ni, nj = r["grid"]
+    return [
+        f"airfoil   {r['airfoil']}",
+        f"grid      {ni}x{nj} O-grid, outer radius {r['radius']:g} chords, {r['n_unknowns']} unknowns "
+        "(linearised system)",
+        f"flow      M = {r['mach']:g}, alpha = {r['alpha']:g} deg (steady solve {r['steady_seconds']:.2f} s, "
+        f"linearise {r['linearise_seconds']:.2f} s)",
+    ]
+
+
 def format_response(r: dict) -> str:
     """The header (case and conventions) and the table of a response result (the --json object)."""
-    ni, nj = r["grid"]
     if r["motion"] == "pitch":
         unit = f"pitch about x/c = {r['axis']:g}, per radian nose-up"
     else:
         unit = "plunge, per unit h/c positive down"
     n = len(r["omega"])
     lines = [
-        f"airfoil   {r['airfoil']}",
-        f"grid      {ni}x{nj} O-grid, outer radius {r['radius']:g} chords, {r['n_unknowns']} unknowns "
-        "(linearised system)",
-        f"flow      M = {r['mach']:g}, alpha = {r['alpha']:g} deg (steady solve {r['steady_seconds']:.2f} s, "
-        f"linearise {r['linearise_seconds']:.2f} s)",
+        *format_linearised_case(r),
         f"motion    {unit}",
         "loads     complex amplitudes per unit motion, time factor exp(+j w t), w = omega_bar = omega c / V;",
         f"          c_l positive up, c_m positive nose-up about x/c = {r['axis']:g}; phase of c_l "

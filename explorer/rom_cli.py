@@ -202,13 +202,8 @@ def _region_json(region) -> dict:
 
 def format_eigen(r: dict) -> str:
     cli = _cli()
-    ni, nj = r["grid"]
     lines = [
-        f"airfoil   {r['airfoil']}",
-        f"grid      {ni}x{nj} O-grid, outer radius {r['radius']:g} chords, {r['n_unknowns']} unknowns "
-        "(linearised system)",
-        f"flow      M = {r['mach']:g}, alpha = {r['alpha']:g} deg (steady solve {r['steady_seconds']:.2f} s, "
-        f"linearise {r['linearise_seconds']:.2f} s)",
+        *cli.format_linearised_case(r),
         f"region    {r['region_text']}, shift {r['shift'][0]:g}{r['shift'][1]:+g}j",
         f"found     {r['count']} eigenvalues in {r['seconds']:.2f} s; complete: {'yes' if r['complete'] else 'NO'} "
         f"({r['reason']})",
