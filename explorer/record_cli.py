@@ -280,6 +280,7 @@ def _record(args, stdout, out, section, states, shift, region, sigma, omega, cas
             flow, ops = case.steady, case.ops
             R.log_grid(rec, flow.grid)
             R.log_steady(rec, flow)
+            R.log_newton_plot(rec, flow.history)
 
             timings = {f"run_case: {k}": v for k, v in case.timings.items()}
             t0 = time.perf_counter()
@@ -343,10 +344,12 @@ def _record(args, stdout, out, section, states, shift, region, sigma, omega, cas
             lam_pts = np.concatenate([R._plane(spectrum.eigenvalues), R._plane([spectrum.sigma])])
             ev = case.locus.eigenvalues[:, case.locus.branch_is_structural]
             rf.send_blueprint(R.case_blueprint(
-                modes=picked, cp_bounds=_cp_bounds(flow),
+                modes=picked,
                 spectrum_bounds=R.bounds_of(np.concatenate([lam_pts, R._region_outline(region)])
                                             if R._region_outline(region) is not None else lam_pts),
-                locus_bounds=R.bounds_of(R._plane(ev)) if ev.size else None))
+                locus_bounds=R.bounds_of(R._plane(ev)) if ev.size else None,
+                u_range=(R._seq(case.locus.u_bar[0]), R._seq(case.locus.u_bar[-1])),
+                omega_range=(R._seq(omega[0]), R._seq(omega[-1]))))
             path = rf.commit()
         _say(stdout, f"saved {path} ({_mb(path):.2f} MB, {time.perf_counter() - t_start:.1f} s; flutter: "
                      f"{case.locus.message})")
@@ -360,14 +363,6 @@ def _record(args, stdout, out, section, states, shift, region, sigma, omega, cas
     finally:
         if viewer is not None:
             viewer.stop()
-
-
-def _cp_bounds(flow):
-    import numpy as np
-
-    lo, hi = float(np.min(flow.cp)), float(np.max(flow.cp))
-    pad = 0.1 * (hi - lo)
-    return (lo - pad, hi + pad)
 
 
 # ----------------------------------------------------------------------------------------------------------------------

@@ -26,7 +26,10 @@ Entity tree of a single-case recording (``root`` = "case"; all lengths in chords
     case/modes/shape                   Mesh3D on the timeline ``mode``: Re of mode k on the grid
                                        (UnsteadySystem.grid_field of the right eigenvector x2), AnyValues
                                        ``mode_re``, ``mode_im``, ``eigenvalue_re``, ``eigenvalue_im``
-    case/modes/mode_KK                 Mesh3D on the timeline ``phase``: Re(x e^{2 pi j p / P}), p = 0..P-1
+    case/modes/mode_KK                 Mesh3D (static): Re of mode KK; AnyValues eigenvalue_re, eigenvalue_im
+    case/modes/phase/mode_KK           Mesh3D on the timeline ``phase``: Re(x e^{2 pi j p / P}), p = 0..P-1
+    case/plots/newton, case/plots/response/MOTION_Q   static x-y plots (2D primitives: frame, ticks, legend,
+                                       series/NAME with AnyValues x, y), visible on any timeline
     case/response/METHOD/MOTION/Q      Scalars on the timeline ``omega_bar_x1000`` (sequence = round(1000 omega_bar)):
                                        METHOD direct | eigenmode | arnoldi, MOTION plunge | pitch,
                                        Q cl_re | cl_im | cm_re | cm_im; AnyValues ``omega`` on case/response/omega
@@ -194,6 +197,15 @@ def log_steady(rec, flow, root: str = "case", static: bool = True) -> None:
                 static=static)
     else:
         rec.log(f"{root}/steady/shocks", rr.Clear(recursive=False), static=static)
+    series = []
+    for side, col in (("upper", (200, 30, 30)), ("lower", (30, 60, 200))):
+        xs, cps, _ = surf.side(side)
+        series.append({"name": f"-Cp {side}", "x": xs, "y": -cps, "colour": col, "style": "line"})
+    for s_ in shocks:
+        xs, cps, _ = surf.side(s_["surface"])
+        series.append({"name": f"shock {s_['surface']} x/c {s_['x']:.3f}", "x": [s_["x"]],
+                       "y": [-np.interp(s_["x"], xs, cps)], "colour": (0, 0, 0), "style": "points", "width": 5.0})
+    log_plot(rec, f"{root}/plots/cp", series, "x/c", "-Cp", static=static)
     rec.log(f"{root}/steady/cp/chord", rr.LineStrips2D([[[x_min, 0.0], [1.0, 0.0]]], colors=[(160, 160, 160)],
                                                        radii=rr.Radius.ui_points(0.5)), static=static)
 
@@ -213,13 +225,22 @@ def _log_mach_scale(rec, path: str, hi: float, static: bool) -> None:
     cols = mach_colours(np.concatenate([values, values]), hi)
     rec.log(path, rr.Mesh3D(vertex_positions=verts, triangle_indices=np.array(tri, np.uint32), vertex_colors=cols),
             static=static)
-    ticks = np.round(np.arange(0.0, hi + 1e-9, 0.2), 10)
+    ticks = np.array(sorted({0.0, 0.5, 1.0, round(hi, 10)}))
     rec.log(f"{path}/ticks",
             rr.Points3D(np.stack([-0.5 + 2.0 * ticks / hi, np.full(ticks.size, y0 - 0.03), np.zeros(ticks.size)], 1),
                         radii=rr.Radius.ui_points(2.0), colors=[(0, 0, 0)],
-                        labels=[f"M {t:.1f}" + (" (sonic)" if abs(t - 1.0) < 1e-9 else "") for t in ticks],
+                        labels=[("M " if t == 0 else "") + f"{t:g}" + (" sonic" if abs(t - 1.0) < 1e-9 else "") for t in ticks],
                         show_labels=True),
             static=static)
+
+
+def log_newton_plot(rec, history, root: str = "case", static: bool = True) -> None:
+    """The Newton history (log10 scaled residual per step) as a static plot (the streamed series is on the
+    newton_step timeline)."""
+    it = np.array([h.iteration for h in history], float)
+    res = np.array([math.log10(max(h.residual, 1e-300)) for h in history])
+    log_plot(rec, f"{root}/plots/newton", [{"name": "log10 residual", "x": it, "y": res, "colour": (20, 20, 20),
+                                            "style": "line"}], "Newton step", "log10 scaled residual", static=static)
 
 
 class NewtonLogger:
@@ -264,6 +285,18 @@ class KrylovLogger:
             self.chain(progress)
 
 
+def _axis_ticks(rec, path: str, span: float, static: bool) -> None:
+    """Labelled tick marks on the real and imaginary axes of a complex plane drawn at (Re, -Im)."""
+    import rerun as rr
+
+    t = nice_ticks(-span, span, 6)
+    t = t[(np.abs(t) > 1e-12) & (np.abs(t) <= span)]
+    pos = np.concatenate([np.stack([t, np.zeros(t.size)], 1), np.stack([np.zeros(t.size), -t], 1)])
+    labels = [f"{v:g}" for v in t] + [f"{v:g}j" for v in t]
+    rec.log(path, rr.Points2D(pos, radii=rr.Radius.ui_points(2.0), colors=[(150, 150, 150)], labels=labels,
+                              show_labels=True), static=static)
+
+
 def _region_outline(region) -> np.ndarray | None:
     from core.eigenmodes import Box, Circle
 
@@ -298,11 +331,12 @@ def log_spectrum(rec, spectrum, root: str = "case", static: bool = True, ritz=No
             rr.Points2D(_plane([s]), radii=rr.Radius.ui_points(6.0), colors=[(60, 160, 60)],
                         labels=[f"shift {s.real:g}{s.imag:+g}j"], show_labels=True),
             rr.AnyValues(re=s.real, im=s.imag), static=static)
-    span = max(2.0, float(np.max(np.abs(lam))) if lam.size else 2.0)
+    span = max(1.0, float(np.max(np.abs(lam))) if lam.size else 1.0)
     rec.log(f"{root}/spectrum/axes",
             rr.LineStrips2D([[[-span, 0.0], [span, 0.0]], [[0.0, span], [0.0, -span]]], colors=[(150, 150, 150)],
                             radii=rr.Radius.ui_points(0.5)),
             static=static)
+    _axis_ticks(rec, f"{root}/spectrum/axes/ticks", span, static)
     if ritz is not None:
         r = np.asarray(ritz, complex)
         rec.log(f"{root}/spectrum/ritz",
@@ -316,34 +350,118 @@ def mode_field(ops, vector) -> np.ndarray:
 
 
 def log_modes(rec, ops, spectrum, n_modes: int, phases: int = 16, root: str = "case") -> list[int]:
-    """The first n_modes eigenmodes (in the spectrum's order: nearest the shift first): Re of each on the mode
-    timeline and, per mode, its real part animated over one period on the phase timeline. Returns the indices."""
+    """The first n_modes eigenmodes (in the spectrum's order: nearest the shift first). For each: its real part
+    (static, case/modes/mode_KK), the same on the mode timeline (case/modes/shape, one mode per step, with the exact
+    complex values) and the real part of x e^{2 pi j p / P} over one period on the phase timeline
+    (case/modes/phase/mode_KK). Returns the indices of the modes recorded."""
     import rerun as rr
 
     grid = ops.steady.grid
     verts, tris = _vertices(grid), _triangles(grid)
     lam = np.asarray(spectrum.eigenvalues, complex)
     picked = list(range(min(int(n_modes), lam.size)))
+    if not picked:
+        return picked
     rec.log(f"{root}/modes/shape", rr.Mesh3D.from_fields(vertex_positions=verts, triangle_indices=tris), static=True)
     for k in picked:
         f = mode_field(ops, spectrum.right[:, k]).ravel()
         scale = float(np.max(np.abs(f))) or 1.0
+        label = f"mode {k}: lam = {lam[k].real:.4f}{lam[k].imag:+.4f}j"
+        rec.log(f"{root}/modes/mode_{k:02d}",
+                rr.Mesh3D(vertex_positions=verts, triangle_indices=tris,
+                          vertex_colors=diverging_colours(f.real, scale)),
+                rr.AnyValues(eigenvalue_re=lam[k].real, eigenvalue_im=lam[k].imag, label=label), static=True)
         rec.set_time(TL_MODE, sequence=k)
         rec.log(f"{root}/modes/shape", rr.Mesh3D.from_fields(vertex_colors=diverging_colours(f.real, scale)),
                 rr.AnyValues(mode_re=f.real, mode_im=f.imag, eigenvalue_re=lam[k].real, eigenvalue_im=lam[k].imag))
         rec.log(f"{root}/spectrum/selected",
                 rr.Points2D(_plane([lam[k]]), radii=rr.Radius.ui_points(8.0), colors=[(220, 20, 20)],
-                            labels=[f"mode {k}: lam = {lam[k].real:.4f}{lam[k].imag:+.4f}j"], show_labels=True))
+                            labels=[label], show_labels=True))
         rec.reset_time()
-        path = f"{root}/modes/mode_{k:02d}"
-        rec.log(path, rr.Mesh3D.from_fields(vertex_positions=verts, triangle_indices=tris),
-                rr.AnyValues(eigenvalue_re=lam[k].real, eigenvalue_im=lam[k].imag), static=True)
+        path = f"{root}/modes/phase/mode_{k:02d}"
+        rec.log(path, rr.Mesh3D.from_fields(vertex_positions=verts, triangle_indices=tris), static=True)
         for p in range(int(phases)):
             rec.set_time(TL_PHASE, sequence=p)
             rot = (f * np.exp(2j * np.pi * p / phases)).real
             rec.log(path, rr.Mesh3D.from_fields(vertex_colors=diverging_colours(rot, scale)))
         rec.reset_time()
     return picked
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# Static x-y plots drawn in a 2D view (visible whatever the timeline; the time-series views need their timeline)
+# ----------------------------------------------------------------------------------------------------------------------
+
+PLOT_W, PLOT_H = 1.6, 1.0
+PLOT_BOUNDS = ([-0.34, PLOT_W + 0.78], [-PLOT_H - 0.2, 0.26])  # (x_range, y_range) of a plot's 2D view
+
+
+def nice_ticks(lo: float, hi: float, n: int = 5) -> np.ndarray:
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        lo, hi = -1.0, 1.0
+    if hi - lo <= 1e-12 * max(1.0, abs(lo), abs(hi)):
+        lo, hi = lo - 0.5 * max(1.0, abs(lo)), hi + 0.5 * max(1.0, abs(hi))
+    raw = (hi - lo) / n
+    mag = 10.0 ** math.floor(math.log10(raw))
+    step = next(f * mag for f in (1.0, 2.0, 2.5, 5.0, 10.0) if f * mag >= raw * (1 - 1e-9))
+    t0 = math.floor(lo / step + 1e-9) * step
+    t1 = math.ceil(hi / step - 1e-9) * step
+    return np.round(np.arange(t0, t1 + 0.5 * step, step), 12)
+
+
+def log_plot(rec, path: str, series: list[dict], x_label: str, y_label: str, static: bool = True) -> None:
+    """An x-y plot drawn with 2D primitives: frame, grid, tick labels, axis labels, legend, and one LineStrips2D
+    (style 'line') or Points2D (style 'points') per series at path/series/NAME. series: dicts with name, x, y,
+    colour, style. The data coordinates are mapped to a PLOT_W x PLOT_H box (y up: the view's y axis points down);
+    each series also carries its exact x, y as AnyValues."""
+    import rerun as rr
+
+    xs = np.concatenate([np.asarray(d["x"], float) for d in series]) if series else np.zeros(0)
+    ys = np.concatenate([np.asarray(d["y"], float) for d in series]) if series else np.zeros(0)
+    ok = np.isfinite(xs) & np.isfinite(ys)
+    xt = nice_ticks(float(xs[ok].min()) if ok.any() else 0.0, float(xs[ok].max()) if ok.any() else 1.0)
+    yt = nice_ticks(float(ys[ok].min()) if ok.any() else 0.0, float(ys[ok].max()) if ok.any() else 1.0)
+    x0, x1, y0, y1 = xt[0], xt[-1], yt[0], yt[-1]
+
+    def X(x):
+        return (np.asarray(x, float) - x0) / (x1 - x0) * PLOT_W
+
+    def Y(y):
+        return -(np.asarray(y, float) - y0) / (y1 - y0) * PLOT_H
+
+    grey, light = (60, 60, 60), (215, 215, 215)
+    grid = [[[X(t), 0.0], [X(t), -PLOT_H]] for t in xt[1:-1]] + [[[0.0, Y(t)], [PLOT_W, Y(t)]] for t in yt[1:-1]]
+    if grid:
+        rec.log(f"{path}/grid", rr.LineStrips2D(grid, colors=[light], radii=rr.Radius.ui_points(0.5)), static=static)
+    rec.log(f"{path}/frame", rr.LineStrips2D([[[0, 0], [PLOT_W, 0], [PLOT_W, -PLOT_H], [0, -PLOT_H], [0, 0]]],
+                                             colors=[grey], radii=rr.Radius.ui_points(1.0)), static=static)
+    fmt = lambda t: f"{t:.4g}"  # noqa: E731
+    ticks = np.concatenate([np.stack([X(xt), np.full(xt.size, 0.06)], 1), np.stack([np.full(yt.size, -0.13), Y(yt)], 1)])
+    rec.log(f"{path}/ticks", rr.Points2D(ticks, radii=rr.Radius.ui_points(0.1), colors=[grey],
+                                         labels=[fmt(t) for t in xt] + [fmt(t) for t in yt], show_labels=True),
+            static=static)
+    rec.log(f"{path}/axis_labels", rr.Points2D([[0.5 * PLOT_W, 0.17], [0.5 * PLOT_W, -PLOT_H - 0.1]],
+                                               radii=rr.Radius.ui_points(0.1), colors=[grey],
+                                               labels=[x_label, y_label], show_labels=True), static=static)
+    legend_pos, legend_lab, legend_col = [], [], []
+    for k, d in enumerate(series):
+        x, y = np.asarray(d["x"], float), np.asarray(d["y"], float)
+        good = np.isfinite(x) & np.isfinite(y)
+        pts = np.stack([X(x[good]), Y(y[good])], 1)
+        name = d["name"]
+        key = name.replace(" ", "_").replace("/", "_")
+        col = tuple(int(c) for c in d["colour"])
+        if d.get("style", "line") == "line":
+            arch = rr.LineStrips2D([pts], colors=[col], radii=rr.Radius.ui_points(d.get("width", 1.5)))
+        else:
+            arch = rr.Points2D(pts, colors=[col], radii=rr.Radius.ui_points(d.get("width", 2.5)))
+        rec.log(f"{path}/series/{key}", arch, rr.AnyValues(x=x, y=y, name=name), static=static)
+        legend_pos.append([PLOT_W + 0.4, -PLOT_H + 0.04 + 0.11 * k])
+        legend_lab.append(name)
+        legend_col.append(col)
+    if series:
+        rec.log(f"{path}/legend", rr.Points2D(legend_pos, colors=legend_col, radii=rr.Radius.ui_points(4.0),
+                                              labels=legend_lab, show_labels=True), static=static)
 
 
 def log_response(rec, omega, responses: dict, root: str = "case") -> None:
@@ -373,6 +491,21 @@ def log_response(rec, omega, responses: dict, root: str = "case") -> None:
                 rec.log(path, style, static=True)
                 rec.send_columns(path, indexes=[rr.TimeColumn(TL_OMEGA, sequence=seq)],
                                  columns=rr.Scalars.columns(scalars=np.asarray(v, float)))
+    for motion in MOTIONS:
+        for q, label in (("cl", "c_l"), ("cm", "c_m")):
+            series = []
+            for method, per_motion in responses.items():
+                if motion not in per_motion:
+                    continue
+                v = per_motion[motion][0 if q == "cl" else 1]
+                colour = METHOD_COLOURS.get(method, (100, 100, 100))
+                light = tuple(int(c + 0.55 * (255 - c)) for c in colour)
+                style = "line" if method == "direct" else "points"
+                series.append({"name": f"{method} Re", "x": w, "y": np.real(v), "colour": colour, "style": style})
+                series.append({"name": f"{method} Im", "x": w, "y": np.imag(v), "colour": light, "style": style})
+            if series:
+                log_plot(rec, f"{root}/plots/response/{motion}_{q}", series, "omega_bar = omega c / V",
+                         f"{label} per unit {'h/c' if motion == 'plunge' else 'radian'} ({motion})")
 
 
 def log_locus(rec, locus, root: str = "case", static: bool = True, timelines: bool = True) -> None:
@@ -408,6 +541,7 @@ def log_locus(rec, locus, root: str = "case", static: bool = True, timelines: bo
     rec.log(f"{root}/locus/axes",
             rr.LineStrips2D([[[-span, 0.0], [span, 0.0]], [[0.0, span], [0.0, -span]]], colors=[(150, 150, 150)],
                             radii=rr.Radius.ui_points(0.5)), static=static)
+    _axis_ticks(rec, f"{root}/locus/axes/ticks", span, static)
     if not timelines:
         return
     seq = np.array([_seq(v) for v in u])
@@ -475,11 +609,11 @@ VIEW_NOTES = [
     "Complex planes (eigenvalues, root locus) are drawn with Im pointing up; eigenvalues lam are chord-based "
     "reduced complex frequencies (a mode ~ e^{lam t}, t in c/V); stable modes have Re lam < 0.",
     "Eigenmodes: the real part of the potential of the mode (largest entry real positive), blue negative, white "
-    "zero, red positive, scaled to the mode's largest modulus. Mode timeline: one mode per step; phase timeline: "
-    "Re(x e^{2 pi j p/P}) over one period (views 'mode KK').",
+    "zero, red positive, scaled to the mode's largest modulus; tabs 'mode K' (static), 'modes (timeline mode)' "
+    "(one mode per step) and 'mode K (timeline phase)' (Re(x e^{2 pi j p/P}) over one period).",
     "Frequency response: complex coefficients per unit motion (plunge h/c positive down, pitch per radian nose-up "
-    "about the pitch axis), time factor e^{j omega t}; x axis is 1000 omega_bar (timeline omega_bar_x1000); "
-    "direct = lines, eigenmode ROM = circles, Arnoldi-Ritz ROM = crosses; darker Re, lighter Im.",
+    "about the pitch axis), time factor e^{j omega t}; direct = lines, eigenmode and Arnoldi-Ritz ROMs = points; "
+    "darker Re, lighter Im; the second tab plots the same on the timeline omega_bar_x1000 (1000 omega_bar).",
     "Root locus: lam_tau in structural units (Im = omega/omega_alpha, Re = damping rate), coloured by reduced "
     "velocity u_bar = V/(b omega_alpha) from dark violet (low) to yellow (high); the red dot is the flutter point; "
     "damping and frequency against u_bar on the timeline u_bar_x1000 (1000 u_bar).",
@@ -497,63 +631,97 @@ def _eye(target=(0.5, 0.0), distance=2.6):
                              eye_up=(0.0, 1.0, 0.0))
 
 
-def case_blueprint(root: str = "case", modes: list[int] = (), has_locus: bool = True, motions=MOTIONS,
-                   methods=("direct", "eigenmode", "arnoldi"), cp_bounds=(-1.6, 1.2), spectrum_bounds=None,
-                   locus_bounds=None):
-    """The default layout: flow and grid on the first row, spectrum and modes on the second, frequency responses on
-    the third, root locus on the fourth, the info panel on the right."""
+def _time_axis(seq_range) -> dict:
+    """axis_x of a time-series view showing the whole (lo, hi) range of a sequence timeline."""
+    import rerun.blueprint as rrb
+    from rerun.encodings import TimeRange, TimeRangeBoundary
+
+    if seq_range is None:
+        return {}
+    lo, hi = (int(v) for v in seq_range)
+    return {"axis_x": rrb.TimeAxis(view_range=TimeRange(start=TimeRangeBoundary.absolute(seq=lo),
+                                                        end=TimeRangeBoundary.absolute(seq=hi)))}
+
+
+def _plot_view(name: str, origin: str):
     import rerun.blueprint as rrb
 
+    return rrb.Spatial2DView(name=name, origin=origin, background=(255, 255, 255),
+                             visual_bounds=rrb.VisualBounds2D(x_range=PLOT_BOUNDS[0], y_range=PLOT_BOUNDS[1]))
+
+
+def case_blueprint(root: str = "case", modes: list[int] = (), has_locus: bool = True, motions=MOTIONS,
+                   methods=("direct", "eigenmode", "arnoldi"), spectrum_bounds=None,
+                   locus_bounds=None, u_range=None, omega_range=None):
+    """The default layout of a case. Everything a user needs first is visible without clicking: the views of the
+    first tab of every group show static data, or data on the default timeline (u_bar_x1000, which drives the
+    damping, frequency and current-eigenvalue views of the root locus). Rows: flow (Mach field, Cp, grid, Newton);
+    spectrum and modes (static real parts; tabs for the mode and phase timelines); frequency responses (static
+    plots; tabs with the omega_bar_x1000 time series); root locus. The info panel is on the right."""
+    import rerun.blueprint as rrb
+
+    white = (255, 255, 255)
     mach_view = rrb.Spatial3DView(name="Local Mach number", origin="/",
                                   contents=[f"{root}/steady/mach", f"{root}/steady/mach_scale/**",
                                             f"{root}/grid/airfoil"],
-                                  eye_controls=_eye((0.5, -0.2), 2.8), background=(255, 255, 255))
+                                  eye_controls=_eye((0.5, -0.3), 1.6), background=white)
     grid_view = rrb.Spatial3DView(name="O-grid", origin="/", contents=[f"{root}/grid/**"],
-                                  eye_controls=_eye((0.5, 0.0), 2.2), background=(255, 255, 255))
-    cp_view = rrb.Spatial2DView(name="Surface Cp (negative up)", origin="/",
-                                contents=[f"{root}/steady/cp/**", f"{root}/steady/shocks"],
-                                visual_bounds=rrb.VisualBounds2D(x_range=[-0.1, 1.1], y_range=list(cp_bounds)))
-    newton_view = rrb.TimeSeriesView(name="Newton: log10 residual", origin=f"{root}/steady/newton",
-                                     contents=[f"{root}/steady/newton/log10_residual"])
+                                  eye_controls=_eye((0.5, 0.0), 2.2), background=white)
+    cp_view = _plot_view("Surface pressure: -Cp against x/c", f"{root}/plots/cp")
+    newton = rrb.Tabs(_plot_view("Newton history", f"{root}/plots/newton"),
+                      rrb.TimeSeriesView(name="Newton (timeline newton_step)", origin=f"{root}/steady/newton"))
     spec_kwargs = {}
     if spectrum_bounds is not None:
         spec_kwargs["visual_bounds"] = rrb.VisualBounds2D(x_range=list(spectrum_bounds[0]),
                                                           y_range=list(spectrum_bounds[1]))
-    spec_view = rrb.Spatial2DView(name="Eigenvalues (Im up)", origin="/",
-                                  contents=[f"{root}/spectrum/**", f"- {root}/spectrum/krylov/matvecs"], **spec_kwargs)
-    mode_view = rrb.Spatial3DView(name="Mode shape (mode timeline)", origin="/", contents=[f"{root}/modes/shape",
-                                                                                          f"{root}/grid/airfoil"],
-                                  eye_controls=_eye((0.5, 0.0), 3.5), background=(255, 255, 255))
-    anim = [rrb.Spatial3DView(name=f"mode {k} (phase timeline)", origin="/",
-                              contents=[f"{root}/modes/mode_{k:02d}", f"{root}/grid/airfoil"],
-                              eye_controls=_eye((0.5, 0.0), 3.5), background=(255, 255, 255)) for k in modes]
+    spec_view = rrb.Spatial2DView(name="Eigenvalues (Im up)", origin="/", background=white,
+                                  contents=[f"{root}/spectrum/**", f"- {root}/spectrum/krylov/**",
+                                            f"- {root}/spectrum/krylov"], **spec_kwargs)
+    krylov_view = rrb.Spatial2DView(name="Krylov rounds (timeline krylov_event)", origin="/", background=white,
+                                    contents=[f"{root}/spectrum/krylov", f"{root}/spectrum/region",
+                                              f"{root}/spectrum/axes", f"{root}/spectrum/shift"], **spec_kwargs)
+
+    def mode_view(name, entity):
+        return rrb.Spatial3DView(name=name, origin="/", contents=[entity, f"{root}/grid/airfoil"],
+                                 eye_controls=_eye((0.5, 0.0), 3.0), background=white)
+
+    mode_tabs = [mode_view(f"mode {k}", f"{root}/modes/mode_{k:02d}") for k in modes]
+    if modes:
+        mode_tabs.append(mode_view("modes (timeline mode)", f"{root}/modes/shape"))
+        mode_tabs += [mode_view(f"mode {k} (timeline phase)", f"{root}/modes/phase/mode_{k:02d}") for k in modes]
     rows = [
-        rrb.Horizontal(mach_view, cp_view, grid_view, newton_view, column_shares=[3, 3, 2, 2]),
-        rrb.Horizontal(spec_view, mode_view, *([rrb.Tabs(*anim)] if anim else []), column_shares=[3, 3, 3][:2 + bool(anim)]),
+        rrb.Horizontal(mach_view, cp_view, grid_view, newton, column_shares=[3, 3, 2, 2]),
+        rrb.Horizontal(rrb.Tabs(spec_view, krylov_view), *([rrb.Tabs(*mode_tabs)] if mode_tabs else []),
+                       column_shares=[1, 1][:1 + bool(mode_tabs)]),
     ]
     resp = []
     for motion in motions:
         for q in ("cl", "cm"):
-            resp.append(rrb.TimeSeriesView(
-                name=f"{motion}: {'c_l' if q == 'cl' else 'c_m'} vs 1000 omega_bar", origin="/",
-                contents=[f"{root}/response/{m}/{motion}/{q}_{p}" for m in methods for p in ("re", "im")]))
+            title = f"{motion}: {'c_l' if q == 'cl' else 'c_m'}"
+            resp.append(rrb.Tabs(
+                _plot_view(f"{title} vs omega_bar", f"{root}/plots/response/{motion}_{q}"),
+                rrb.TimeSeriesView(name=f"{title} (timeline omega_bar_x1000)", origin="/",
+                                   contents=[f"{root}/response/{m}/{motion}/{q}_{p}" for m in methods
+                                             for p in ("re", "im")], **_time_axis(omega_range))))
     rows.append(rrb.Horizontal(*resp))
     if has_locus:
         loc_kwargs = {}
         if locus_bounds is not None:
             loc_kwargs["visual_bounds"] = rrb.VisualBounds2D(x_range=list(locus_bounds[0]), y_range=list(locus_bounds[1]))
         rows.append(rrb.Horizontal(
-            rrb.Spatial2DView(name="Root locus (Im = omega/omega_alpha up)", origin="/",
+            rrb.Spatial2DView(name="Root locus (Im = omega/omega_alpha up)", origin="/", background=white,
                               contents=[f"{root}/locus/**", f"- {root}/locus/damping/**",
                                         f"- {root}/locus/frequency/**"], **loc_kwargs),
-            rrb.TimeSeriesView(name="Damping vs 1000 u_bar", origin=f"{root}/locus/damping"),
-            rrb.TimeSeriesView(name="omega/omega_alpha vs 1000 u_bar", origin=f"{root}/locus/frequency"),
+            rrb.TimeSeriesView(name="Damping Re lam_tau vs 1000 u_bar", origin=f"{root}/locus/damping",
+                               **_time_axis(u_range)),
+            rrb.TimeSeriesView(name="omega/omega_alpha vs 1000 u_bar", origin=f"{root}/locus/frequency",
+                               **_time_axis(u_range)),
         ))
     main = rrb.Vertical(*rows)
     return rrb.Blueprint(
         rrb.Horizontal(main, rrb.TextDocumentView(name="Case", origin=f"{root}/info"), column_shares=[5, 1]),
         rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(state="expanded", timeline=TL_MODE if modes else TL_NEWTON),
+        rrb.TimePanel(state="expanded", timeline=TL_UBAR if has_locus else TL_MODE),
     )
 
 

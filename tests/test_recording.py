@@ -188,11 +188,14 @@ def test_entity_tree(recorded):
         "/case/steady/newton/log10_residual", "/case/steady/newton/mach", "/case/spectrum/eigenvalues",
         "/case/spectrum/region", "/case/spectrum/shift", "/case/spectrum/krylov", "/case/spectrum/ritz",
         "/case/spectrum/selected", "/case/modes/shape", "/case/modes/mode_00", "/case/modes/mode_01",
+        "/case/modes/phase/mode_00", "/case/modes/phase/mode_01", "/case/plots/newton/series/log10_residual",
         "/case/response/omega", "/case/locus/branch_00", "/case/locus/flutter", "/case/locus/current",
         "/case/locus/damping/branch_00", "/case/locus/frequency/branch_00",
     }
     expected |= {f"/case/response/{m}/{mo}/{q}" for m in ("direct", "eigenmode", "arnoldi") for mo in R.MOTIONS
                  for q in R.OUTPUTS}
+    expected |= {f"/case/plots/response/{mo}_{q}/series/{m}_{p}" for m in ("direct", "eigenmode", "arnoldi")
+                 for mo in R.MOTIONS for q in ("cl", "cm") for p in ("Re", "Im")}
     assert expected <= set(ents), sorted(expected - set(ents))
     assert "/case/modes/mode_02" not in ents  # --modes 2
     # the blueprint store is in the file too (a default layout)
@@ -244,7 +247,8 @@ def test_eigenvalues_and_modes(recorded, api):
         np.testing.assert_allclose(np.array(re[k]) + 1j * np.array(im[k]), f, **TIGHT)
         assert timed(shape, R.TL_MODE, "eigenvalue_re")[k] == [spec.eigenvalues[k].real]
     # the phase animation: 4 colour frames per mode
-    assert sorted(timed(ents["/case/modes/mode_00"], R.TL_PHASE, "Mesh3D:vertex_colors")) == [0, 1, 2, 3]
+    assert sorted(timed(ents["/case/modes/phase/mode_00"], R.TL_PHASE, "Mesh3D:vertex_colors")) == [0, 1, 2, 3]
+    assert values(ents["/case/modes/mode_01"], "eigenvalue_im")[0] == [spec.eigenvalues[1].imag]
 
 
 def test_frequency_responses(recorded, api):
