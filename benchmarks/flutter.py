@@ -1,0 +1,180 @@
+"""Flutter benchmarks (issue 5): model agreement, ROM accuracy near the flutter frequency, flutter boundaries.
+
+    OPENBLAS_NUM_THREADS=1 /work/venv/bin/python benchmarks/flutter.py agreement [--grid 129x51]
+    OPENBLAS_NUM_THREADS=1 /work/venv/bin/python benchmarks/flutter.py boundary [--workers 2] [--states 73]
+    OPENBLAS_NUM_THREADS=1 /work/venv/bin/python benchmarks/flutter.py references
+
+agreement: NACA 64A010, alpha = 1 deg, Isogai case A at M = 0.75 and 0.8: flutter u_bar of the Arnoldi-Ritz root
+    locus with K states (37, 73, 181 and a few between) about s = 0.5 + 0.5j against V-g from the direct response
+    (refined by Brent's method with direct solves), and the relative error of the ROM's Qhat near the flutter
+    frequency (0.5 to 1.5 omega_bar_f). Prints a table and writes recordings/flutter_agreement.json.
+boundary: the 15-point boundaries (M = 0.5:0.85:0.025) of NACA 64A010 (alpha = 1 deg) and NACA 0012 (alpha = 0),
+    Isogai case A, on local Dask worker processes: wall time and the per-point split (steady, operators, ROM, root
+    locus); CSV in recordings/ (gitignored) and where the dip bottoms out.
+references: the Theodorsen check section with NACA 0006 at M = 0.1 (u_bar 2.184, omega/omega_alpha 0.649, V-g with
+    Theodorsen) and NACA 0004 at M = 0.5 with Isogai A (flat-plate Possio speed index 2.083), on 129x51.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from core.aeroelastic import (aeroelastic_model, default_u_hi, qhat_direct, qhat_rom, rom_inputs,  # noqa: E402
+                              root_locus, vg_from_direct, vg_from_rom)
+from core.eigenmodes import blas_threads  # noqa: E402
+from core.geometry import load_airfoil  # noqa: E402
+from core.grid import make_ogrid, parse_grid  # noqa: E402
+from core.rom import arnoldi_rom  # noqa: E402
+from core.steady import solve_steady  # noqa: E402
+from core.typical_section import PRESETS  # noqa: E402
+from core.unsteady import linearise  # noqa: E402
+
+OUT = ROOT / "recordings"
+SHIFT = 0.5 + 0.5j
+VG_OMEGA = np.geomspace(0.02, 2.0, 48)
+
+
+def operators(foil, mach, alpha, grid, section):
+    t0 = time.perf_counter()
+    flow = solve_steady(make_ogrid(load_airfoil(foil), *grid, 10.0), mach, alpha)
+    t1 = time.perf_counter()
+    ops = linearise(flow, section.elastic_axis)
+    return flow, ops, t1 - t0, time.perf_counter() - t1
+
+
+def rom_flutter(ops, section, k, shift=SHIFT, n_u=200):
+    b, d = rom_inputs(ops)
+    t0 = time.perf_counter()
+    rom = arnoldi_rom((ops.A0, ops.A1, ops.A2), b, k, shift=shift, T=ops.T0, T1=ops.T1, d=d)
+    t1 = time.perf_counter()
+    model = aeroelastic_model(rom, section, ops.axis)
+    loc = root_locus(model, np.linspace(0.5, default_u_hi(section), n_u))
+    return rom, loc, t1 - t0, time.perf_counter() - t1
+
+
+def agreement(args):
+    sec = PRESETS["isogai-a"]
+    grid = parse_grid(args.grid)
+    out = []
+    for mach in (0.75, 0.8):
+        flow, ops, ts, tl = operators("naca64a010", mach, 1.0, grid, sec)
+        t0 = time.perf_counter()
+        vg = vg_from_direct(ops, sec, VG_OMEGA)
+        tvg = time.perf_counter() - t0
+        ref = vg.reduced_velocity
+        print(f"\nNACA 64A010 M = {mach} alpha = 1 deg, {grid[0]}x{grid[1]} (steady {ts:.1f} s, linearise {tl:.1f} s, "
+              f"c_l {flow.cl:.4f})")
+        print(f"  V-g direct ({len(VG_OMEGA)} frequencies + refinement, {tvg:.1f} s): u_bar {ref:.5f}, speed index "
+              f"{vg.speed_index:.5f}, omega/omega_alpha {vg.frequency_ratio:.5f}, omega_bar {vg.omega_bar:.5f}")
+        wf = vg.omega_bar
+        ww = np.linspace(0.5 * wf, 1.5 * wf, 11)
+        Qd = qhat_direct(ops, sec, ww)
+        row = {"mach": mach, "vg_direct": {"u_bar": ref, "speed_index": vg.speed_index,
+                                           "frequency_ratio": vg.frequency_ratio, "omega_bar": wf, "seconds": tvg},
+               "rom": []}
+        print(f"  {'K':>4} {'shift':>9} {'u_bar ROM':>10} {'dev %':>8} {'w/w_a':>7} {'V-g ROM':>10} "
+              f"{'|Qhat err| near w_f':>20} {'rom s':>6} {'locus s':>7}  branch")
+        for k, shift in [(k, SHIFT) for k in args.states] + [(37, 0.1 + 0.3j), (73, 0.1 + 0.3j)]:
+            rom, loc, tr, tlc = rom_flutter(ops, sec, k, shift)
+            f = loc.flutter
+            vr = vg_from_rom(rom, sec, VG_OMEGA, ops.axis)
+            Qr = qhat_rom(rom, sec, ww, ops.axis)
+            err = float(np.max(np.linalg.norm(Qr - Qd, axis=(1, 2)) / np.linalg.norm(Qd, axis=(1, 2))))
+            u = f.reduced_velocity if f else float("nan")
+            print(f"  {rom.n_states:4d} {shift.real:4.2f}{shift.imag:+4.2f}j {u:10.5f} {100 * (u / ref - 1):+8.3f} "
+                  f"{(f.frequency_ratio if f else float('nan')):7.4f} {vr.reduced_velocity:10.5f} {err:20.2e} "
+                  f"{tr:6.2f} {tlc:7.2f}  {f.branch if f else '-'}{'' if not f else (' s' if f.structural else ' a')}")
+            row["rom"].append({"states": rom.n_states, "shift": [shift.real, shift.imag], "u_bar": u,
+                               "deviation_percent": 100 * (u / ref - 1), "speed_index": f.speed_index if f else None,
+                               "frequency_ratio": f.frequency_ratio if f else None, "vg_rom_u_bar": vr.reduced_velocity,
+                               "qhat_error_near_flutter": err, "rom_seconds": tr, "locus_seconds": tlc,
+                               "ignored": list(loc.ignored), "unstable_at_start": len(loc.unstable_at_start)})
+        out.append(row)
+    OUT.mkdir(exist_ok=True)
+    (OUT / "flutter_agreement.json").write_text(json.dumps(out, indent=1))
+    print(f"\nwritten {OUT / 'flutter_agreement.json'}")
+
+
+def boundary(args):
+    from core.boundary import dip, flutter_boundary
+
+    OUT.mkdir(exist_ok=True)
+    for foil, alpha in (("naca64a010", 1.0), ("naca0012", 0.0)):
+        path = OUT / f"boundary_{foil}_a{alpha:g}_k{args.states}.csv"
+        if path.exists() and args.fresh:
+            path.unlink()
+        t0 = time.perf_counter()
+        rows = flutter_boundary(foil, alpha, "0.5:0.85:0.025", states=args.states, path=path, workers=args.workers,
+                                progress=lambda d, n, r: r and print(f"  {foil} M = {float(r['mach']):.3f} "
+                                                                    f"{r['status']} {r['speed_index'] or ''}",
+                                                                    flush=True))
+        wall = time.perf_counter() - t0
+        split = {k: [float(r[k + "_seconds"]) for r in rows if r[k + "_seconds"]]
+                 for k in ("steady", "linearise", "rom", "locus", "total")}
+        print(f"\n{foil} alpha = {alpha:g}: {len(rows)} points, wall {wall:.1f} s with {args.workers} workers "
+              f"(a rerun that skips points is faster); per point mean (max) s: " +
+              ", ".join(f"{k} {np.mean(v):.2f} ({np.max(v):.2f})" for k, v in split.items() if v))
+        print(f"  {'M':>6} {'status':<15} {'speed idx':>9} {'w/w_a':>7} {'omega_bar':>9}")
+        for r in rows:
+            if r["status"] == "flutter":
+                print(f"  {float(r['mach']):6.3f} {r['status']:<15} {float(r['speed_index']):9.4f} "
+                      f"{float(r['frequency_ratio']):7.4f} {float(r['omega_bar']):9.4f}")
+            else:
+                print(f"  {float(r['mach']):6.3f} {r['status']:<15} {r['message'][:80]}")
+        d = dip(rows)
+        if d:
+            print(f"  dip: lowest speed index {d[1]:.4f} at M = {d[0]:g}")
+        print(f"  CSV {path}")
+
+
+def references(args):
+    grid = parse_grid(args.grid)
+    for foil, mach, name, ref in (("naca0006", 0.1, "theodorsen-check", ("u_bar", 2.184)),
+                                  ("naca0004", 0.5, "isogai-a", ("speed_index", 2.083))):
+        sec = PRESETS[name]
+        flow, ops, ts, tl = operators(foil, mach, 0.0, grid, sec)
+        vg = vg_from_direct(ops, sec, VG_OMEGA)
+        print(f"\n{foil} M = {mach} {name} {grid[0]}x{grid[1]}: V-g direct u_bar {vg.reduced_velocity:.5f}, speed index "
+              f"{vg.speed_index:.5f}, omega/omega_alpha {vg.frequency_ratio:.4f}")
+        for k in args.states:
+            rom, loc, tr, tlc = rom_flutter(ops, sec, k)
+            f = loc.flutter
+            val = getattr(f, "reduced_velocity" if ref[0] == "u_bar" else "speed_index") if f else float("nan")
+            print(f"  ROM {k:3d}: u_bar {f.reduced_velocity if f else float('nan'):.5f} speed index "
+                  f"{f.speed_index if f else float('nan'):.5f} omega/omega_alpha "
+                  f"{f.frequency_ratio if f else float('nan'):.4f}; {ref[0]} vs {ref[1]}: "
+                  f"{100 * (val / ref[1] - 1):+.2f}%")
+        val = vg.reduced_velocity if ref[0] == "u_bar" else vg.speed_index
+        print(f"  V-g direct {ref[0]} vs {ref[1]}: {100 * (val / ref[1] - 1):+.2f}%")
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("what", choices=("agreement", "boundary", "references"))
+    p.add_argument("--grid", default="129x51")
+    p.add_argument("--states", type=int, nargs="*", default=None)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--fresh", action="store_true", help="boundary: delete the CSV first (else a rerun resumes)")
+    args = p.parse_args()
+    with blas_threads(1):
+        if args.what == "agreement":
+            args.states = args.states or [37, 49, 73, 97, 121, 181]
+            agreement(args)
+        elif args.what == "boundary":
+            args.states = (args.states or [73])[0]
+            boundary(args)
+        else:
+            args.states = args.states or [37, 73, 181]
+            references(args)
+
+
+if __name__ == "__main__":
+    main()
