@@ -39,7 +39,7 @@ from .typical_section import (TypicalSection, VgResult, _vg_sampled, _z_to_vg, q
                               transfer_pitch_axis, vg_eigenvalues)
 
 __all__ = ["AeroelasticModel", "RootLocus", "FlutterPoint", "aeroelastic_model", "root_locus", "find_flutter",
-           "vg_from_direct", "vg_from_rom", "rom_inputs", "qhat_direct", "qhat_rom", "no_flutter_message",
+           "vg_from_direct", "vg_from_rom", "rom_inputs", "rom_accuracy", "CHECK_FACTORS", "qhat_direct", "qhat_rom", "no_flutter_message",
            "AXIS_TOL"]
 
 #: How far (chords) the linearisation's pitch axis may be from the section's elastic axis.
@@ -469,6 +469,19 @@ def qhat_rom(rom, section: TypicalSection, omegas, axis: float) -> np.ndarray:
     w = np.atleast_1d(np.asarray(omegas, float))
     Y = rom.outputs(w)  # (F, p, m)
     return _qhat_from_pair(Y[:, 0, :], Y[:, 1, :], axis, section.elastic_axis)
+
+
+def rom_accuracy(rom, ops, section: TypicalSection, omegas) -> np.ndarray:
+    """Relative error ||Qhat_rom - Qhat_direct||_F / ||Qhat_direct||_F of the reduced-order model at each omega_bar
+    (one sparse LU of the full linearised system per frequency): the check of a ROM near its flutter frequency."""
+    w = np.atleast_1d(np.asarray(omegas, float))
+    qd = qhat_direct(ops, section, w)
+    qr = qhat_rom(rom, section, w, ops.axis)
+    return np.linalg.norm(qr - qd, axis=(1, 2)) / np.linalg.norm(qd, axis=(1, 2))
+
+
+#: Frequencies (times omega_bar at flutter) at which rom_accuracy checks a flutter point
+CHECK_FACTORS = (0.8, 1.0, 1.25)
 
 
 def _vg_refined(section, omegas, qfun, rtol=1e-7):

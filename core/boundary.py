@@ -5,6 +5,8 @@ once (flushed and fsynced), so a crash loses nothing finished and a rerun skips 
 CSV columns: COLUMNS. ``status`` is one of
 
 * ``flutter``         a branch crosses Re = 0 below u_max: reduced_velocity, speed_index, frequency_ratio, omega_bar;
+                      rom_error: the largest relative error of the ROM's Qhat against direct solves at 0.8, 1 and
+                      1.25 times omega_bar at flutter (core.aeroelastic.rom_accuracy: trust the point only if small);
 * ``no-flutter``      none does: ``message`` says 'no flutter below u_bar = X' (X = u_max);
 * ``no-convergence``  the steady flow did not converge (message: the solver's) -- reported, never dropped;
 * ``error``           anything else that failed in the point (message: the exception); a rerun retries these.
@@ -38,7 +40,7 @@ MAX_POINTS = 1000
 
 CASE_COLUMNS = ("airfoil", "alpha", "grid", "radius", "states", "shift", "structure", "u_max")
 RESULT_COLUMNS = ("mach", "status", "reduced_velocity", "speed_index", "frequency_ratio", "omega_bar", "branch",
-                  "structural_branch", "steady_cl", "max_local_mach", "newton_steps", "steady_seconds",
+                  "structural_branch", "rom_error", "steady_cl", "max_local_mach", "newton_steps", "steady_seconds",
                   "linearise_seconds", "rom_seconds", "locus_seconds", "total_seconds", "worker", "message")
 COLUMNS = RESULT_COLUMNS + CASE_COLUMNS
 RETRY_STATUSES = ("error",)
@@ -131,9 +133,14 @@ def compute_point(case: BoundaryCase, mach: float) -> dict:
     if f is None:
         row.update(status="no-flutter", message=c.locus.message)
     else:
+        from .aeroelastic import CHECK_FACTORS, rom_accuracy
+
+        with blas_threads(1):
+            err = float(np.max(rom_accuracy(c.rom, c.ops, c.section, f.omega_bar * np.array(CHECK_FACTORS))))
         row.update(status="flutter", reduced_velocity=_fmt(f.reduced_velocity), speed_index=_fmt(f.speed_index),
                    frequency_ratio=_fmt(f.frequency_ratio), omega_bar=_fmt(f.omega_bar), branch=str(f.branch),
-                   structural_branch=_fmt(f.structural), message=c.locus.message)
+                   structural_branch=_fmt(f.structural), rom_error=_fmt(err), message=c.locus.message,
+                   total_seconds=_fmt(time.perf_counter() - t0))
     return row
 
 

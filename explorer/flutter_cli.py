@@ -231,6 +231,8 @@ def _case_json(case, flow, section):
 
 
 def _flutter_rom(cli, case, section, states, shift, u_max, with_locus, progress):
+    import numpy as np
+
     from core.case import run_case
     from core.steady import ConvergenceError
 
@@ -253,6 +255,12 @@ def _flutter_rom(cli, case, section, states, shift, u_max, with_locus, progress)
            "ignored_crossings": list(loc.ignored), "unstable_at_start": list(loc.unstable_at_start),
            "omega_bar_max": c.model.omega_bar_max, "timings": c.timings}
     if f is not None:
+        from core.aeroelastic import CHECK_FACTORS, rom_accuracy
+
+        if progress:
+            progress.show("checking the ROM against direct solves near the flutter frequency")
+        err = rom_accuracy(c.rom, c.ops, section, f.omega_bar * np.array(CHECK_FACTORS))
+        out["rom_error_near_flutter"] = {"omega_bar": f.omega_bar * np.array(CHECK_FACTORS), "relative_error": err}
         out.update(reduced_velocity=f.reduced_velocity, speed_index=f.speed_index,
                    frequency_ratio=f.frequency_ratio, omega_bar=f.omega_bar, branch=f.branch,
                    structural_branch=f.structural, mode=[[v.real, v.imag] for v in f.mode])
@@ -319,6 +327,10 @@ def format_flutter(r: dict) -> str:
             lines.append(f"           mode [h/c, alpha] = [{m[0][0]:.4f}{m[0][1]:+.4f}j, {m[1][0]:.4f}{m[1][1]:+.4f}j]"
                          f" (branch {r['branch']}, {'structural' if r['structural_branch'] else 'aerodynamic'} "
                          "at the first u_bar)")
+            e = r["rom_error_near_flutter"]
+            lines.append(f"check      ROM vs direct |Qhat| error {max(e['relative_error']):.2e} at omega_bar "
+                         f"{', '.join(f'{w:.3g}' for w in e['omega_bar'])}" +
+                         ("  (above 1%: try more --states)" if max(e["relative_error"]) > 0.01 else ""))
     else:
         lines.append(f"flutter    {r['message']}")
     if r["method"] == "rom":

@@ -143,6 +143,7 @@ def test_boundary_on_a_dask_cluster_matches_the_local_run(tmp_path, small_bounda
     machs = [0.5, 0.6]
     serial = run_boundary(small_boundary, machs, tmp_path / "serial.csv", workers=0)
     assert [r["status"] for r in serial] == ["flutter", "flutter"]
+    assert all(0 <= float(r["rom_error"]) < 0.2 for r in serial)  # checked against direct solves (37 states: coarse)
     script = ("import sys, logging\n"
               "from distributed import LocalCluster\n"
               "c = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, "
@@ -219,6 +220,7 @@ def test_cli_flutter_json_and_no_flutter():
     r = json.loads(out)
     assert {"reduced_velocity", "speed_index", "frequency_ratio", "omega_bar", "method", "states"} <= set(r)
     assert r["method"] == "rom" and r["states"] == 73
+    assert max(r["rom_error_near_flutter"]["relative_error"]) < 0.01  # the ROM is checked near the flutter frequency
     assert abs(r["reduced_velocity"] / THEODORSEN_U - 1) < 0.04
     assert len(r["u_bar"]) == len(r["branches"][0]["re"]) > 10
     code, out, err = cli("flutter", "--airfoil", "naca0006", "--mach", "0.1", "--alpha", "0", "--grid", "65x25",
