@@ -721,8 +721,8 @@ class Explorer:
         self.server = viser.ViserServer(host=host, port=port, label="eigenfoil explorer", verbose=verbose)
         self.host = host
         self.server.scene.set_up_direction("+z")
-        self.server.initial_camera.position = (0.5, -2.5, 9.0)
-        self.server.initial_camera.look_at = (0.5, -2.5, 0.0)
+        self.server.initial_camera.position = (0.5, -8.5, 6.5)  # from below the mode view, tilted: heights show
+        self.server.initial_camera.look_at = (0.5, -2.2, 0.0)
         self._animate_thread = threading.Thread(target=self._animate, name="explorer-animation", daemon=True)
         try:
             self._build_gui()
