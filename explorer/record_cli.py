@@ -22,7 +22,7 @@ import time
 from contextlib import contextmanager
 from typing import TextIO
 
-from . import cli, rom_cli
+from . import cli, flutter_cli, rom_cli
 from .cli import EXIT_OK, InputError, NoConvergence, _one_line
 
 DEFAULT_CIRCLE = (0.0, 0.5, 0.8)  # ROM1 of the paper: the eigenvalues within 0.8 of 0.5j
@@ -89,17 +89,19 @@ def _add_record_arguments(p, required: bool, boundary: bool = False) -> None:
     p.add_argument("--grid", default="129x51", metavar="NIxNJ", help="O-grid nodes around x outward (default 129x51)")
     p.add_argument("--radius", type=float, default=10.0, metavar="R", help="outer radius in chords (default 10)")
     p.add_argument("--max-iter", type=int, default=None, metavar="N", help="Newton steps per continuation stage")
-    p.add_argument("--structure", default="isogai-a", metavar="PRESET",
-                   help="typical-section preset: isogai-a (default, the paper's) or theodorsen-check")
-    p.add_argument("--states", type=int, default=None, metavar="K",
-                   help="Arnoldi-Ritz model size (default core.case.DEFAULT_STATES, 73)")
-    p.add_argument("--shift", default=None, metavar="RE,IM",
-                   help="complex shift of the Arnoldi-Ritz model (default 0.5,0.5; --shift=-0.2,1 when RE is negative)")
-    if not boundary:
-        rom_cli._add_region_arguments(p, required=False, with_count=True)
-        p.add_argument("--sigma", default=None, metavar="RE,IM",
-                       help="shift of the eigenvalue search and of the eigenmode ROM (default: the centre of the "
-                       "circle or box, 0 for --count); without a region: --circle 0,0.5,0.8 (the paper's ROM1)")
+    flutter_cli._structure_arguments(p)
+    flutter_cli._rom_arguments(p)
+    rom_cli._add_region_arguments(p, required=False, with_count=True)
+    p.add_argument("--sigma", default=None, metavar="RE,IM",
+                   help="shift of the eigenvalue search (and of the eigenmode ROM) (default: the centre of the circle "
+                   "or box, 0 for --count); without a region: --circle 0,0.5,0.8 (the paper's ROM1)")
+    if boundary:
+        p.add_argument("--mach", metavar="SPEC",
+                       help="Mach numbers: start:stop:step (e.g. 0.5:0.85:0.025) or a comma list")
+        p.add_argument("--no-eigenmodes", action="store_true",
+                       help="skip the eigenvalues of the full linearised system at each point (the Ritz values of "
+                       "the reduced-order model are recorded anyway)")
+    else:
         p.add_argument("--corrections", type=int, default=5, metavar="NC",
                        help="static corrections of the eigenmode ROM (default 5)")
         p.add_argument("--omega", default=DEFAULT_OMEGA, metavar="SPEC",
@@ -140,19 +142,13 @@ def _required(args, names) -> None:
 
 
 def _check_common(args):
-    """Checks shared by record and record boundary; returns (section, states, shift, output path)."""
-    from core.case import DEFAULT_SHIFT, DEFAULT_STATES, resolve_section
-
+    """Checks shared by record and record boundary; returns (section, states, shift, u_max, output path)."""
     from .recording import RecordingError, check_output_path
 
-    try:
-        section = resolve_section(args.structure)
-    except ValueError as exc:
-        raise InputError(f"argument --structure: {_one_line(exc)}") from None
-    states = DEFAULT_STATES if args.states is None else args.states
-    if states < 6:
-        raise InputError(f"argument --states: must be >= 6, got {states}")
-    shift = DEFAULT_SHIFT if args.shift is None else rom_cli.parse_shift(args.shift)
+    section = flutter_cli._section(args)
+    if section.damping_h or section.damping_alpha:
+        raise InputError("the root locus needs an undamped section")
+    states, shift, u_max = flutter_cli._rom_options(args, section)
     try:
         out = check_output_path(args.output)
     except RecordingError as exc:
@@ -163,7 +159,13 @@ def _check_common(args):
                 raise InputError(f"argument {name}: must be 1..65535, got {port}")
         if args.port == args.grpc_port:
             raise InputError("arguments --port and --grpc-port must differ")
-    return section, states, shift, out
+    return section, states, shift, u_max, out
+
+
+def _structure_text(args, section) -> str:
+    return (f"{args.structure} (a {section.a:g}, x_alpha {section.x_alpha:g}, r_alpha^2 {section.r_alpha2:g}, "
+            f"mu {section.mu:g}, omega_h/omega_alpha {section.omega_ratio:g}); elastic axis x/c "
+            f"{section.elastic_axis:g} (pitch axis of the responses and of c_m)")
 
 
 @contextmanager
@@ -203,7 +205,8 @@ def cmd_record(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     from . import recording as R
 
     _required(args, ("airfoil", "mach", "alpha", "output"))
-    section, states, shift, out = _check_common(args)
+    section, states, shift, u_max, out = _check_common(args)
+    u_bar = flutter_cli._u_bar(section, u_max)
     region = _region(args)
     sigma = None if args.sigma is None else _sigma(args.sigma)
     if args.corrections < 0:
@@ -219,10 +222,10 @@ def cmd_record(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
 
     t_start = time.perf_counter()
     with _sigterm_as_interrupt():
-        return _record(args, stdout, out, section, states, shift, region, sigma, omega, case_in, t_start)
+        return _record(args, stdout, out, section, states, shift, u_bar, region, sigma, omega, case_in, t_start)
 
 
-def _record(args, stdout, out, section, states, shift, region, sigma, omega, case_in, t_start) -> int:
+def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, omega, case_in, t_start) -> int:
     import numpy as np
 
     from core.case import run_case
@@ -267,7 +270,7 @@ def _record(args, stdout, out, section, states, shift, region, sigma, omega, cas
             ni, nj = case_in.grid.shape
             try:
                 case = run_case(case_in.foil, case_in.mach, case_in.alpha, grid=(ni, nj), radius=case_in.grid.radius,
-                                section=section, states=states, shift=shift, progress=progress,
+                                section=section, states=states, shift=shift, u_bar=u_bar, progress=progress,
                                 steady_options=steady_options)
             except ConvergenceError as exc:
                 steps = len(exc.history)
@@ -325,9 +328,7 @@ def _record(args, stdout, out, section, states, shift, region, sigma, omega, cas
                           f"{flow.max_mach:.3f}, {flow.iterations} Newton steps, shocks "
                           + (", ".join(f"{s['surface']} x/c {s['x']:.3f}" for s in flow.shocks) or "none"),
                 "Mach colour scale": f"0 (blue) - 1 (white, sonic) - {R.mach_range(flow.max_mach)[1]:g} (red)",
-                "structure": f"{args.structure}: a {section.a:g}, x_alpha {section.x_alpha:g}, r_alpha^2 "
-                             f"{section.r_alpha2:g}, mu {section.mu:g}, omega_h/omega_alpha {section.omega_ratio:g}; "
-                             f"elastic axis x/c {section.elastic_axis:g} (pitch axis of responses and c_m)",
+                "structure": _structure_text(args, section),
                 "eigenvalues": f"{len(spectrum)} in {region.describe()}, sigma {spectrum.sigma:.4g}, complete "
                                f"{spectrum.complete}",
                 "modes recorded": f"{len(picked)} (nearest sigma first), {args.phases} phase steps",
@@ -370,7 +371,147 @@ def _record(args, stdout, out, section, states, shift, region, sigma, omega, cas
 
 
 def cmd_record_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
-    raise InputError("record boundary is not available: core has no flutter_boundary yet (issue 5)")
+    import numpy as np
+
+    from core.boundary import BoundaryCase, parse_mach
+    from core.steady import FlowCondition
+
+    _required(args, ("airfoil", "alpha", "mach", "output"))
+    section, states, shift, u_max, out = _check_common(args)
+    try:
+        machs = parse_mach(args.mach)
+    except ValueError as exc:
+        raise InputError(f"argument --mach: {_one_line(exc)}") from None
+    region = None if args.no_eigenmodes else _region(args)
+    sigma = None if args.sigma is None else _sigma(args.sigma)
+    first = argparse.Namespace(**{**vars(args), "mach": float(machs[0])})
+    case_in = cli._case(first)  # airfoil, alpha, grid, radius, max-iter
+    for m in machs:
+        try:
+            FlowCondition(float(m), case_in.alpha)
+        except ValueError as exc:
+            raise InputError(f"argument --mach: {_one_line(exc)}") from None
+    bcase = BoundaryCase(case_in.foil, case_in.alpha, section, tuple(case_in.grid.shape), case_in.grid.radius, states,
+                         shift, u_max, max_iter=args.max_iter)
+    u_bar = np.linspace(0.5, bcase.u_hi, int(bcase.u_points))  # as core.boundary.compute_point
+    with _sigterm_as_interrupt():
+        return _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, time.perf_counter())
+
+
+def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_start) -> int:
+    import numpy as np
+
+    from core.case import run_case
+    from core.eigenmodes import QuadraticPencil, blas_threads, eigenmodes
+    from core.steady import ConvergenceError
+
+    from . import recording as R
+
+    mach_range = (R._seq(machs[0]), R._seq(machs[-1]))
+    viewer = None
+    try:
+        if args.serve:
+            try:
+                viewer = R.WebViewer(args.port, args.grpc_port).start()
+            except R.RecordingError as exc:
+                raise InputError(str(exc)) from None
+            _say(stdout, f"viewer: {viewer.url}")
+        recording = R.Recording(out, grpc_url=viewer.grpc_url if viewer else None,
+                                blueprint=R.boundary_blueprint(mach_range=mach_range))
+        try:
+            rf = recording.open()
+        except R.RecordingError as exc:
+            raise InputError(f"argument -o/--output: {exc}") from None
+        ni, nj = bcase.grid
+        title = (f"eigenfoil flutter boundary: {bcase.airfoil.name}, alpha = {bcase.alpha:g} deg, M = "
+                 f"{machs[0]:g} to {machs[-1]:g} ({machs.size} points)")
+        params = {
+            "airfoil": bcase.airfoil.name, "alpha (deg)": f"{bcase.alpha:g}",
+            "Mach numbers": ", ".join(f"{m:g}" for m in machs),
+            "grid": f"{ni}x{nj}, outer radius {bcase.radius:g} chords",
+            "structure": _structure_text(args, bcase.section),
+            "Arnoldi-Ritz ROM": f"{bcase.states} states, shift {bcase.shift:.4g}",
+            "root locus": f"{u_bar.size} u_bar from {u_bar[0]:g} to {u_bar[-1]:g}",
+            "eigenvalues": "Ritz values only" if region is None else f"{region.describe()} and Ritz values",
+        }
+        timings = {}
+        points, locus_pts = [], []
+        with recording, blas_threads(1):
+            rec = rf.rec
+            R.log_info(rec, R.info_markdown(title, params, timings, BOUNDARY_NOTES))
+            grid_logged = False
+            newton = R.NewtonLogger(rec)
+            opts = {"callback": newton}
+            if bcase.max_iter is not None:
+                opts["max_iter"] = int(bcase.max_iter)
+            for m in machs:
+                m = float(m)
+                newton.next_point(m)
+                t0 = time.perf_counter()
+                point = {"mach": m}
+                try:
+                    case = run_case(bcase.airfoil, m, bcase.alpha, grid=tuple(bcase.grid), radius=bcase.radius,
+                                    section=bcase.section, states=bcase.states, shift=bcase.shift, u_bar=u_bar,
+                                    steady_options=opts)
+                except ConvergenceError as exc:
+                    case, point["status"], message = None, "no-convergence", _one_line(exc)
+                except (ValueError, ArithmeticError, np.linalg.LinAlgError, RuntimeError) as exc:
+                    case, point["status"], message = None, "error", f"{type(exc).__name__}: {_one_line(exc)}"
+                spectrum = None
+                if case is not None:
+                    if not grid_logged:
+                        R.log_grid(rec, case.steady.grid)
+                        grid_logged = True
+                    message = case.locus.message
+                    f = case.flutter
+                    point["status"] = "flutter" if f is not None else "no-flutter"
+                    if f is not None:
+                        point.update(speed_index=f.speed_index, frequency_ratio=f.frequency_ratio,
+                                     omega_bar=f.omega_bar, reduced_velocity=f.reduced_velocity)
+                    if region is not None:
+                        ops = case.ops
+                        spectrum = eigenmodes(QuadraticPencil(ops.A0, ops.A1, ops.A2), region=region, sigma=sigma,
+                                              left=False)
+                R.log_boundary_point(rec, m, case, spectrum, message)
+                if case is not None:
+                    ev = case.locus.eigenvalues[:, case.locus.branch_is_structural]
+                    locus_pts.append(R._plane(ev))
+                points.append(point)
+                timings[f"M = {m:g}"] = time.perf_counter() - t0
+                _say(stdout, f"M = {m:g}: {message}")
+            R.log_boundary(rec, points)
+            timings["total"] = time.perf_counter() - t_start
+            R.log_info(rec, R.info_markdown(title, params, timings, BOUNDARY_NOTES))
+            spec_pts = (R._region_outline(region) if region is not None and R._region_outline(region) is not None
+                        else R._plane(bcase.shift + 1.2 * np.exp(2j * np.pi * np.arange(8) / 8)))
+            rf.send_blueprint(R.boundary_blueprint(
+                mach_range=mach_range, spectrum_bounds=R.bounds_of(spec_pts),
+                locus_bounds=R.bounds_of(np.concatenate(locus_pts)) if locus_pts else None))
+            path = rf.commit()
+        n_fl = sum(p["status"] == "flutter" for p in points)
+        _say(stdout, f"saved {path} ({_mb(path):.2f} MB, {time.perf_counter() - t_start:.1f} s; {len(points)} Mach "
+                     f"points, {n_fl} with flutter)")
+        if viewer is not None:
+            _say(stdout, f"serving {viewer.url} until Ctrl-C")
+            try:
+                viewer.wait()
+            except KeyboardInterrupt:
+                pass
+        return EXIT_OK
+    finally:
+        if viewer is not None:
+            viewer.stop()
+
+
+BOUNDARY_NOTES = [
+    "Scrub the timeline mach_x1000 (1000 M) to step through the Mach points: the Mach field, -Cp, the eigenvalues "
+    "(blue: the full linearised system in the region; orange: the Ritz values of the reduced-order model) and the "
+    "root locus of the point at the cursor; 'Point status' says whether it flutters.",
+    "The boundary plots show the flutter speed index u_bar/sqrt(mu) and omega/omega_alpha against Mach number; "
+    "points without flutter (or whose steady flow did not converge) are gaps.",
+    "Root locus in structural units: Im = omega/omega_alpha up, Re = damping rate, coloured by u_bar (violet low, "
+    "yellow high); the red dot is the flutter point.",
+]
 
 
 # ----------------------------------------------------------------------------------------------------------------------

@@ -244,17 +244,31 @@ def log_newton_plot(rec, history, root: str = "case", static: bool = True) -> No
 
 
 class NewtonLogger:
-    """solve_steady(callback=...) that logs every Newton step as it is taken (streams when the recording does)."""
+    """solve_steady(callback=...) that logs every Newton step as it is taken (streams when the recording does).
+
+    The step number on the newton_step timeline is NewtonStep.iteration, continued across the points of a sweep
+    (:meth:`next_point` also puts the steps of a point on the mach_x1000 timeline)."""
 
     def __init__(self, rec, root: str = "case", chain=None):
         self.rec, self.root, self.chain = rec, root, chain
         self.steps = []
+        self.base = 0
+        self.last = 0
+        self.mach_seq = None
+
+    def next_point(self, mach: float) -> None:
+        self.base = self.last
+        self.mach_seq = _seq(mach)
 
     def __call__(self, step) -> None:
         import rerun as rr
 
         self.steps.append(step)
-        self.rec.set_time(TL_NEWTON, sequence=int(step.iteration))
+        self.last = self.base + int(step.iteration)
+        self.rec.reset_time()
+        if self.mach_seq is not None:
+            self.rec.set_time(TL_MACH, sequence=self.mach_seq)
+        self.rec.set_time(TL_NEWTON, sequence=self.last)
         self.rec.log(f"{self.root}/steady/newton/log10_residual", rr.Scalars(math.log10(max(step.residual, 1e-300))))
         self.rec.log(f"{self.root}/steady/newton/mach", rr.Scalars(float(step.mach)))
         self.rec.reset_time()
@@ -559,6 +573,95 @@ def log_locus(rec, locus, root: str = "case", static: bool = True, timelines: bo
     rec.send_columns(f"{root}/locus/current", indexes=[rr.TimeColumn(TL_UBAR, sequence=seq)],
                      columns=rr.Points2D.columns(positions=_plane(ev[:, shown]).reshape(-1, 2)).partition(
                          [len(shown)] * u.size))
+
+
+def log_boundary_point(rec, mach: float, case=None, spectrum=None, message: str = "", root: str = "case",
+                       boundary_root: str = "boundary") -> None:
+    """One Mach point of a flutter-boundary sweep on the timeline mach_x1000: its steady field, Cp, eigenvalues
+    (the Ritz values of its reduced-order model and, if given, the spectrum), root locus and flutter point, and the
+    boundary scalars (speed index, frequency ratio, omega_bar, reduced velocity) when it flutters. case None: the
+    point failed (message says why)."""
+    import rerun as rr
+
+    rec.set_time(TL_MACH, sequence=_seq(mach))
+    rec.log(f"{boundary_root}/status", rr.TextDocument(f"M = {mach:g}: {message}"))
+    if case is None:  # nothing of an earlier point may show at this Mach number
+        for sub in ("steady", "plots", "spectrum", "locus"):
+            rec.log(f"{root}/{sub}", rr.Clear(recursive=True))
+    else:
+        log_steady(rec, case.steady, root=root, static=False)
+        ritz = case.rom.info.get("ritz")
+        if spectrum is not None:
+            log_spectrum(rec, spectrum, root=root, static=False, ritz=ritz)
+        elif ritz is not None:
+            r = np.asarray(ritz, complex)
+            rec.log(f"{root}/spectrum/ritz", rr.Points2D(_plane(r), radii=rr.Radius.ui_points(3.0),
+                                                        colors=[(230, 110, 20)]), rr.AnyValues(re=r.real, im=r.imag))
+        log_locus(rec, case.locus, root=root, static=False, timelines=False)
+        f = case.flutter
+        if f is not None:
+            for name in ("speed_index", "frequency_ratio", "omega_bar", "reduced_velocity"):
+                rec.log(f"{boundary_root}/{name}", rr.Scalars(float(getattr(f, name))))
+    rec.reset_time()
+
+
+def log_boundary(rec, points: list[dict], boundary_root: str = "boundary") -> None:
+    """The boundary itself (static): AnyValues of every point (mach, status, speed_index, frequency_ratio,
+    omega_bar, reduced_velocity; NaN where there is no flutter) and the plots of speed index and frequency ratio
+    against Mach number. points: dicts with those keys (floats, status a string)."""
+    import rerun as rr
+
+    keys = ("speed_index", "frequency_ratio", "omega_bar", "reduced_velocity")
+    mach = np.array([p["mach"] for p in points], float)
+    cols = {k: np.array([p.get(k, math.nan) for p in points], float) for k in keys}
+    rec.log(f"{boundary_root}/points", rr.AnyValues(mach=mach, status=[p["status"] for p in points], **cols),
+            static=True)
+    for k, label in (("speed_index", "flutter speed index u_bar / sqrt(mu)"),
+                     ("frequency_ratio", "omega / omega_alpha at flutter")):
+        log_plot(rec, f"{boundary_root}/plots/{k}",
+                 [{"name": label.split(" at")[0], "x": mach, "y": cols[k], "colour": (200, 30, 30), "style": "line"},
+                  {"name": "points", "x": mach, "y": cols[k], "colour": (20, 20, 20), "style": "points",
+                   "width": 4.0}], "free-stream Mach number", label)
+
+
+def boundary_blueprint(root: str = "case", boundary_root: str = "boundary", mach_range=None, spectrum_bounds=None,
+                       locus_bounds=None):
+    """The default layout of a boundary recording: the boundary plots on top, the current Mach point's Mach field,
+    Cp, eigenvalues and root locus below (scrub the mach_x1000 timeline), the info panel on the right."""
+    import rerun.blueprint as rrb
+
+    white = (255, 255, 255)
+    top = rrb.Horizontal(
+        rrb.Tabs(_plot_view("Flutter speed index vs Mach", f"{boundary_root}/plots/speed_index"),
+                 rrb.TimeSeriesView(name="speed index (timeline mach_x1000)", origin="/",
+                                    contents=[f"{boundary_root}/speed_index"], **_time_axis(mach_range))),
+        rrb.Tabs(_plot_view("Flutter frequency ratio vs Mach", f"{boundary_root}/plots/frequency_ratio"),
+                 rrb.TimeSeriesView(name="omega/omega_alpha (timeline mach_x1000)", origin="/",
+                                    contents=[f"{boundary_root}/frequency_ratio"], **_time_axis(mach_range))),
+        rrb.TextDocumentView(name="Point status", origin=f"{boundary_root}/status"),
+        column_shares=[3, 3, 2],
+    )
+
+    def bounds(b):
+        return {} if b is None else {"visual_bounds": rrb.VisualBounds2D(x_range=list(b[0]), y_range=list(b[1]))}
+
+    point = rrb.Horizontal(
+        rrb.Spatial3DView(name="Local Mach number (current Mach point)", origin="/",
+                          contents=[f"{root}/steady/mach", f"{root}/steady/mach_scale/**", f"{root}/grid/airfoil"],
+                          eye_controls=_eye((0.5, -0.3), 1.6), background=white),
+        _plot_view("-Cp against x/c (current Mach point)", f"{root}/plots/cp"),
+        rrb.Spatial2DView(name="Eigenvalues and Ritz values (Im up)", origin="/", background=white,
+                          contents=[f"{root}/spectrum/**", f"- {root}/spectrum/krylov/**", f"- {root}/spectrum/krylov"],
+                          **bounds(spectrum_bounds)),
+        rrb.Spatial2DView(name="Root locus (current Mach point)", origin="/", background=white,
+                          contents=[f"{root}/locus/**"], **bounds(locus_bounds)),
+    )
+    return rrb.Blueprint(
+        rrb.Horizontal(rrb.Vertical(top, point), rrb.TextDocumentView(name="Boundary", origin=f"{root}/info"),
+                       column_shares=[5, 1]),
+        rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(state="expanded", timeline=TL_MACH),
+    )
 
 
 def versions() -> dict:

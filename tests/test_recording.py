@@ -457,3 +457,85 @@ def test_record_serve_streams_and_saves(tmp_path, rerun_env):
     assert timed(ents["/case/steady/newton/log10_residual"], R.TL_NEWTON, "Scalars:scalars")
     assert "/case/locus/branch_00" in ents
     assert [p.name for p in tmp_path.iterdir()] == ["served.rrd"]
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# flutter boundary on a Mach timeline
+
+BOUNDARY_MACHS = (0.6, 0.7, 0.8)
+BOUNDARY_REGION = circle(0.0, 0.5, 0.3)
+
+
+@pytest.fixture(scope="module")
+def boundary_recorded(tmp_path_factory, rerun_env):
+    path = tmp_path_factory.mktemp("bd") / "boundary.rrd"
+    t0 = time.perf_counter()
+    code, out, err = run_cli(["record", "boundary", "--airfoil", AIRFOIL, "--alpha", str(ALPHA), "--mach",
+                              ",".join(map(str, BOUNDARY_MACHS)), "--grid", f"{GRID[0]}x{GRID[1]}", "--states",
+                              str(STATES), "--circle", "0,0.5,0.3", "-o", str(path)])
+    seconds = time.perf_counter() - t0
+    assert code == 0, err
+    assert out.splitlines()[-1].startswith(f"saved {path}")
+    verify(path, rerun_env)
+    return path, read(path), seconds
+
+
+def test_boundary_matches_flutter_boundary(boundary_recorded):
+    from core.boundary import flutter_boundary
+
+    _, ents, seconds = boundary_recorded
+    rows = flutter_boundary(AIRFOIL, ALPHA, list(BOUNDARY_MACHS), grid=GRID, states=STATES, workers=0)
+    pts = ents["/boundary/points"]
+    np.testing.assert_array_equal(values(pts, "mach")[0], BOUNDARY_MACHS)
+    assert values(pts, "status")[0] == [r["status"] for r in rows]
+    for key in ("speed_index", "frequency_ratio", "omega_bar", "reduced_velocity"):
+        ref = [float(r[key]) if r[key] else math.nan for r in rows]
+        np.testing.assert_allclose(values(pts, key)[0], ref, **TIGHT, err_msg=key)
+        series = timed(ents[f"/boundary/{key}"], R.TL_MACH, "Scalars:scalars")
+        want = {round(1000 * m): [v] for m, v in zip(BOUNDARY_MACHS, ref) if math.isfinite(v)}
+        assert series.keys() == want.keys()
+        np.testing.assert_allclose([series[k][0] for k in sorted(want)], [want[k][0] for k in sorted(want)], **TIGHT)
+    print(f"\n3-point boundary recording (65x25): {boundary_recorded[0].stat().st_size / 1e6:.2f} MB in "
+          f"{seconds:.1f} s")
+
+
+def test_boundary_points_on_the_mach_timeline(boundary_recorded):
+    _, ents, _ = boundary_recorded
+    seqs = [round(1000 * m) for m in BOUNDARY_MACHS]
+    assert sorted(timed(ents["/case/steady/mach"], R.TL_MACH, "mach")) == seqs
+    assert sorted(timed(ents["/case/spectrum/eigenvalues"], R.TL_MACH, "re")) == seqs
+    assert sorted(timed(ents["/case/locus/branch_00"], R.TL_MACH, "re")) == seqs
+    assert sorted(timed(ents["/boundary/status"], R.TL_MACH, "TextDocument:text")) == seqs
+    # the Newton steps of every point, numbered on across the sweep and placed on the Mach timeline too
+    steps = timed(ents["/case/steady/newton/log10_residual"], R.TL_NEWTON, "Scalars:scalars")
+    by_mach = timed(ents["/case/steady/newton/log10_residual"], R.TL_MACH, "Scalars:scalars")
+    assert sorted(steps) == list(range(1, len(steps) + 1)) and sorted(by_mach) == seqs
+    # one point against the API: steady field, eigenvalues in the region, Ritz values, root locus
+    m = BOUNDARY_MACHS[1]
+    with blas_threads(1):
+        case = run_case(load_airfoil(AIRFOIL), m, ALPHA, grid=GRID, states=STATES, shift=DEFAULT_SHIFT)
+        ops = case.ops
+        spec = eigenmodes(QuadraticPencil(ops.A0, ops.A1, ops.A2), region=BOUNDARY_REGION, left=False)
+    k = round(1000 * m)
+    np.testing.assert_allclose(timed(ents["/case/steady/mach"], R.TL_MACH, "mach")[k], case.steady.node_mach.ravel(),
+                               **TIGHT)
+    ev = ents["/case/spectrum/eigenvalues"]
+    lam = np.array(timed(ev, R.TL_MACH, "re")[k]) + 1j * np.array(timed(ev, R.TL_MACH, "im")[k])
+    np.testing.assert_allclose(lam, spec.eigenvalues, **TIGHT)
+    ritz = ents["/case/spectrum/ritz"]
+    np.testing.assert_allclose(np.array(timed(ritz, R.TL_MACH, "re")[k]) + 1j * np.array(timed(ritz, R.TL_MACH, "im")[k]),
+                               case.rom.info["ritz"], **TIGHT)
+    for b in range(case.locus.eigenvalues.shape[1]):
+        bat = ents[f"/case/locus/branch_{b:02d}"]
+        got = np.array(timed(bat, R.TL_MACH, "re")[k]) + 1j * np.array(timed(bat, R.TL_MACH, "im")[k])
+        np.testing.assert_allclose(got, case.locus.eigenvalues[:, b], **TIGHT)
+    fl = timed(ents["/case/locus/flutter"], R.TL_MACH, "reduced_velocity")
+    if case.flutter is not None:
+        np.testing.assert_allclose(fl[k], [case.flutter.reduced_velocity], **TIGHT)
+
+
+def test_boundary_bad_mach(tmp_path):
+    code, out, err = run_cli(["record", "boundary", "--airfoil", AIRFOIL, "--alpha", "0", "--mach", "0.7:0.5:0.1",
+                              "--grid", "65x25", "-o", str(tmp_path / "b.rrd")])
+    assert code == 2 and out == "" and "--mach" in err and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
