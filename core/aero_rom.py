@@ -32,10 +32,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .eigenmodes import Box, Circle, Count, QuadraticPencil, Spectrum, box, circle, count, eigenmodes
-from .rom import FrequencyModel, arnoldi_rom, eigenmode_rom
+from .rom import FrequencyModel, arnoldi_rom, eigenmode_rom, error_factor
 from .unsteady import FrequencyResponse, LinearOperators, check_frequencies
 
-__all__ = ["MOTIONS", "OUTPUTS", "METHODS", "AeroROM", "RomResponse", "KrylovWarning", "rom_inputs", "pencil",
+__all__ = ["MOTIONS", "OUTPUTS", "METHODS", "AeroROM", "RomResponse", "ROMWarning", "KrylovWarning", "ValidityWarning", "rom_inputs", "pencil",
            "spectrum", "arnoldi", "eigen", "build", "parse_region", "DEFAULT_SHIFT", "DEFAULT_STATES",
            "DEFAULT_REGION", "DEFAULT_CORRECTIONS", "RESIDUAL_WARN"]
 
@@ -47,10 +47,19 @@ DEFAULT_STATES = 73
 DEFAULT_REGION = circle(0.0, 0.5, 0.8)  # the paper's ROM1 (valid for 0 <= omega_bar <= 1)
 DEFAULT_CORRECTIONS = 5
 RESIDUAL_WARN = 1e-8  # relative residual (normwise backward error) above which an eigenpair is reported
+VALIDITY_FACTOR = 1.0  # (|j w - s| / R)^Nc of (30) above which an eigenmode model is outside its range
 
 
-class KrylovWarning(UserWarning):
+class ROMWarning(UserWarning):
+    """Something about a reduced-order model the user must know (the CLI prints these as one-line warnings)."""
+
+
+class KrylovWarning(ROMWarning):
     """A Krylov eigen-iteration did not complete its region, or some eigenpairs are inaccurate."""
+
+
+class ValidityWarning(ROMWarning):
+    """An eigenmode model evaluated where the neglected-mode factor (30) is not small (>= VALIDITY_FACTOR)."""
 
 
 def rom_inputs(ops: LinearOperators):
@@ -148,9 +157,26 @@ class AeroROM:
         """[c_l, c_m] x [plunge, pitch] at the reduced frequencies omega (F,): complex array (F, 2, 2)."""
         return self.model.outputs(check_frequencies(omega))
 
-    def response(self, omega, motions=MOTIONS) -> dict:
-        """{motion: RomResponse} at the reduced frequencies omega, as core.unsteady.frequency_response returns."""
+    def error_factor(self, omega) -> np.ndarray:
+        """Eigenmode models: the neglected-mode factor (|j w - s| / R)^Nc of (30) at omega (R: the distance from the
+        shift to the nearest mode not in the complete region); small where the model is valid. Arnoldi: nan."""
         w = check_frequencies(omega)
+        if self.method != "eigen":
+            return np.full(w.shape, np.nan)
+        return error_factor(self.model, w)
+
+    def response(self, omega, motions=MOTIONS) -> dict:
+        """{motion: RomResponse} at the reduced frequencies omega, as core.unsteady.frequency_response returns.
+        Warns (ValidityWarning) where an eigenmode model's factor (30) is >= VALIDITY_FACTOR (when a bound R is known:
+        a complete circle, or a complete box that contains the shift)."""
+        w = check_frequencies(omega)
+        f = self.error_factor(w)
+        out = w[np.isfinite(f) & (f >= VALIDITY_FACTOR)]  # inf: no bound known (shift outside the region)
+        if out.size:
+            warnings.warn(f"eigenmode model outside its range of validity at {out.size} of {w.size} frequencies "
+                          f"(omega {out.min():.4g}..{out.max():.4g}: neglected-mode factor (30) >= "
+                          f"{VALIDITY_FACTOR:g}); enlarge the region or move the shift", ValidityWarning,
+                          stacklevel=2)
         idx = [MOTIONS.index(m) for m in motions]  # ValueError for an unknown motion
         t0 = time.perf_counter()
         y = self.model.outputs(w)

@@ -162,17 +162,17 @@ def response_options(args: argparse.Namespace) -> dict:
 
 @contextmanager
 def warnings_to(stderr):
-    """KrylovWarnings as one ``eigenfoil: warning: ...`` line each on stderr (other warnings untouched)."""
-    from core.aero_rom import KrylovWarning
+    """ROMWarnings (Krylov, validity) as one ``eigenfoil: warning: ...`` line each on stderr (others untouched)."""
+    from core.aero_rom import ROMWarning
 
     cli = _cli()
     with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", KrylovWarning)
+        warnings.simplefilter("always", ROMWarning)
         try:
             yield
         finally:
             for w in caught:
-                if issubclass(w.category, KrylovWarning):
+                if issubclass(w.category, ROMWarning):
                     stderr.write(f"{cli.PROG}: warning: {cli._one_line(w.message)}\n")
                 else:
                     warnings.showwarning(w.message, w.category, w.filename, w.lineno)
@@ -182,7 +182,7 @@ def rom_response(ops, omega, motion: str, progress, method: str, **options):
     """RESPONSE_METHODS entry: build the model of ``method`` (core.aero_rom.build) and evaluate it at omega."""
     from core import aero_rom
 
-    rom = aero_rom.build(ops, method, **options)  # KrylovWarnings: the caller shows them (warnings_to)
+    rom = aero_rom.build(ops, method, **options)  # ROMWarnings: the caller shows them (warnings_to)
     r = rom.response(omega, motions=(motion,))[motion]
     if progress is not None:
         progress(len(r.omega), len(r.omega))

@@ -298,3 +298,13 @@ def test_cli_warns_when_the_region_is_not_complete(monkeypatch):
     code, out, err = run(["eigen", *CASE, "--circle", "0,0,2", "--json"])
     assert code == 0 and not json.loads(out)["complete"]
     assert err.startswith("eigenfoil: warning: ") and "NOT complete" in err and err.count("\n") == 1
+
+
+def test_cli_warns_outside_the_range_of_validity():
+    """ROM1 (the default eigen model) asked for omega up to 2: its factor (30) exceeds 1 beyond omega = 1.3."""
+    code, out, err = run(["response", *CASE, "--motion", "pitch", "--omega", "0:2:5", "--method", "eigen", "--json"])
+    assert code == 0 and len(json.loads(out)["cl"]) == 5
+    assert err.startswith("eigenfoil: warning: eigenmode model outside its range of validity at 2 of 5 frequencies")
+    assert "omega 1.5..2" in err and err.count("\n") == 1
+    code, out, err = run(["response", *CASE, "--motion", "pitch", "--omega", "0:1:5", "--method", "eigen", "--json"])
+    assert code == 0 and err == ""
