@@ -238,6 +238,7 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
     from . import recording as R
 
     viewer = None
+    clock = R.Clock()
     try:
         if args.serve:
             try:
@@ -281,9 +282,9 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
             except ValueError as exc:
                 raise InputError(_one_line(exc)) from None
             flow, ops = case.steady, case.ops
-            R.log_grid(rec, flow.grid)
-            R.log_steady(rec, flow)
-            R.log_newton_plot(rec, flow.history)
+            clock(R.log_grid, rec, flow.grid)
+            clock(R.log_steady, rec, flow)
+            clock(R.log_newton_plot, rec, flow.history)
 
             timings = {f"run_case: {k}": v for k, v in case.timings.items()}
             t0 = time.perf_counter()
@@ -291,10 +292,9 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
             spectrum = eigenmodes(pencil, region=region, sigma=sigma, left=True, callback=R.KrylovLogger(rec))
             timings["eigenmodes"] = time.perf_counter() - t0
             ritz = case.rom.info.get("ritz")
-            R.log_spectrum(rec, spectrum, ritz=ritz)
+            clock(R.log_spectrum, rec, spectrum, ritz=ritz)
             t0 = time.perf_counter()
-            picked = R.log_modes(rec, ops, spectrum, args.modes, args.phases)
-            timings["record modes"] = time.perf_counter() - t0
+            picked = clock(R.log_modes, rec, ops, spectrum, args.modes, args.phases)
 
             b, d = rom_inputs(ops)
             t0 = time.perf_counter()
@@ -317,9 +317,10 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
             ya = case.rom.outputs(omega)
             for k, m in enumerate(R.MOTIONS):
                 responses["arnoldi"][m] = (ya[:, 0, k], ya[:, 1, k])
-            R.log_response(rec, omega, responses)
-            R.log_locus(rec, case.locus)
+            clock(R.log_response, rec, omega, responses)
+            clock(R.log_locus, rec, case.locus)
 
+            timings["recording (logging so far)"] = clock.seconds
             fl = case.flutter
             params = {
                 "airfoil": case.airfoil, "Mach": f"{flow.mach:g}", "alpha (deg)": f"{flow.alpha_deg:g}",
@@ -340,7 +341,7 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
                               f"{case.locus.u_bar[-1]:g}, {case.locus.eigenvalues.shape[1]} branches",
                 "flutter": case.locus.message if fl is not None else case.locus.message,
             }
-            R.log_info(rec, R.info_markdown(f"eigenfoil case: {case.airfoil}, M = {flow.mach:g}, alpha = "
+            clock(R.log_info, rec, R.info_markdown(f"eigenfoil case: {case.airfoil}, M = {flow.mach:g}, alpha = "
                                             f"{flow.alpha_deg:g} deg", params, timings, R.VIEW_NOTES))
             lam_pts = np.concatenate([R._plane(spectrum.eigenvalues), R._plane([spectrum.sigma])])
             ev = case.locus.eigenvalues[:, case.locus.branch_is_structural]
@@ -351,8 +352,9 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
                 locus_bounds=R.bounds_of(R._plane(ev)) if ev.size else None,
                 u_range=(R._seq(case.locus.u_bar[0]), R._seq(case.locus.u_bar[-1])),
                 omega_range=(R._seq(omega[0]), R._seq(omega[-1]))))
-            path = rf.commit()
-        _say(stdout, f"saved {path} ({_mb(path):.2f} MB, {time.perf_counter() - t_start:.1f} s; flutter: "
+            path = clock(rf.commit)
+        _say(stdout, f"saved {path} ({_mb(path):.2f} MB; {time.perf_counter() - t_start:.1f} s, of which "
+                     f"{clock.seconds:.2f} s logging and writing; flutter: "
                      f"{case.locus.message})")
         if viewer is not None:
             _say(stdout, f"serving {viewer.url} until Ctrl-C")
@@ -409,6 +411,7 @@ def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_st
 
     mach_range = (R._seq(machs[0]), R._seq(machs[-1]))
     viewer = None
+    clock = R.Clock()
     try:
         if args.serve:
             try:
@@ -438,7 +441,7 @@ def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_st
         points, locus_pts = [], []
         with recording, blas_threads(1):
             rec = rf.rec
-            R.log_info(rec, R.info_markdown(title, params, timings, BOUNDARY_NOTES))
+            clock(R.log_info, rec, R.info_markdown(title, params, timings, BOUNDARY_NOTES))
             grid_logged = False
             newton = R.NewtonLogger(rec)
             opts = {"callback": newton}
@@ -460,7 +463,7 @@ def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_st
                 spectrum = None
                 if case is not None:
                     if not grid_logged:
-                        R.log_grid(rec, case.steady.grid)
+                        clock(R.log_grid, rec, case.steady.grid)
                         grid_logged = True
                     message = case.locus.message
                     f = case.flutter
@@ -472,24 +475,26 @@ def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_st
                         ops = case.ops
                         spectrum = eigenmodes(QuadraticPencil(ops.A0, ops.A1, ops.A2), region=region, sigma=sigma,
                                               left=False)
-                R.log_boundary_point(rec, m, case, spectrum, message)
+                clock(R.log_boundary_point, rec, m, case, spectrum, message)
                 if case is not None:
                     ev = case.locus.eigenvalues[:, case.locus.branch_is_structural]
                     locus_pts.append(R._plane(ev))
                 points.append(point)
                 timings[f"M = {m:g}"] = time.perf_counter() - t0
                 _say(stdout, f"M = {m:g}: {message}")
-            R.log_boundary(rec, points)
+            clock(R.log_boundary, rec, points)
+            timings["recording (logging so far)"] = clock.seconds
             timings["total"] = time.perf_counter() - t_start
-            R.log_info(rec, R.info_markdown(title, params, timings, BOUNDARY_NOTES))
+            clock(R.log_info, rec, R.info_markdown(title, params, timings, BOUNDARY_NOTES))
             spec_pts = (R._region_outline(region) if region is not None and R._region_outline(region) is not None
                         else R._plane(bcase.shift + 1.2 * np.exp(2j * np.pi * np.arange(8) / 8)))
             rf.send_blueprint(R.boundary_blueprint(
                 mach_range=mach_range, spectrum_bounds=R.bounds_of(spec_pts),
                 locus_bounds=R.bounds_of(np.concatenate(locus_pts)) if locus_pts else None))
-            path = rf.commit()
+            path = clock(rf.commit)
         n_fl = sum(p["status"] == "flutter" for p in points)
-        _say(stdout, f"saved {path} ({_mb(path):.2f} MB, {time.perf_counter() - t_start:.1f} s; {len(points)} Mach "
+        _say(stdout, f"saved {path} ({_mb(path):.2f} MB; {time.perf_counter() - t_start:.1f} s, of which "
+                     f"{clock.seconds:.2f} s logging and writing; {len(points)} Mach "
                      f"points, {n_fl} with flutter)")
         if viewer is not None:
             _say(stdout, f"serving {viewer.url} until Ctrl-C")

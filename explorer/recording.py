@@ -927,6 +927,20 @@ class Recording:
         return False
 
 
+class Clock:
+    """Accumulates the time spent in the calls made through it: clock(fn, *args, **kwargs)."""
+
+    def __init__(self):
+        self.seconds = 0.0
+
+    def __call__(self, fn, *args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            self.seconds += time.perf_counter() - t0
+
+
 def rerun_executable() -> str:
     """The rerun CLI binary shipped in the rerun-sdk wheel (package rerun_cli)."""
     import rerun_cli

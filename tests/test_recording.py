@@ -539,3 +539,36 @@ def test_boundary_bad_mach(tmp_path):
                               "--grid", "65x25", "-o", str(tmp_path / "b.rrd")])
     assert code == 2 and out == "" and "--mach" in err and err.count("\n") == 1
     assert list(tmp_path.iterdir()) == []
+
+
+def test_port_in_use_is_bad_input(recorded, tmp_path):
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen(1)
+        busy = s.getsockname()[1]
+        code, out, err = run_cli(["view", str(recorded[0]), "--port", str(busy), "--grpc-port", str(R.free_port())])
+        assert code == 2 and out == "" and "in use" in err and err.count("\n") == 1, err
+        code, out, err = run_cli(["record", *RECORD_ARGS, "-o", str(tmp_path / "x.rrd"), "--serve", "--port",
+                                  str(R.free_port()), "--grpc-port", str(busy)])
+        assert code == 2 and out == "" and "in use" in err and err.count("\n") == 1, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_interrupting_a_served_recording_leaves_nothing(tmp_path, rerun_env):
+    w, g = _ports()
+    proc = subprocess.Popen([sys.executable, "-m", "explorer", "record", *RECORD_ARGS, "-o", str(tmp_path / "x.rrd"),
+                             "--serve", "--port", str(w), "--grpc-port", str(g)],
+                            cwd=ROOT, env=rerun_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        read_line(proc, "viewer: ", 60)
+        children = tree(proc.pid) - {proc.pid}
+        time.sleep(0.5)  # computing now
+    finally:
+        code = stop(proc)
+    assert code == 130  # interrupted before the file was complete
+    assert list(tmp_path.iterdir()) == []  # neither the final name nor the temporary file
+    for c in children:
+        assert not psutil.pid_exists(c) or psutil.Process(c).status() == psutil.STATUS_ZOMBIE
+    assert listeners_on(w) == [] and listeners_on(g) == []
