@@ -274,7 +274,7 @@ def _step_ok(prev, pred, best, cost, watch):
     return True
 
 
-def _track(model, state, u_targets, watch, max_halvings=10):
+def _track(model, state, u_targets, watch, max_halvings=10, callback=None):
     """Track all branches from ``state`` = (u, lam, hist) through u_targets (increasing); returns the eigenvalues
     (len(u_targets), nb) and the final state. hist = (u, lam) of the previous point, for a linear prediction (exact
     for an uncoupled aerodynamic mode, lam_tau proportional to u_bar, and for a constant one); hist None means the
@@ -300,6 +300,8 @@ def _track(model, state, u_targets, watch, max_halvings=10):
             hist = (u_cur, l_cur)
             u_cur, l_cur = un, cand[perm]
         out[i] = l_cur
+        if callback is not None:
+            callback(i + 1, len(u_targets))
     return out, (u_cur, l_cur, hist)
 
 
@@ -382,13 +384,15 @@ def _flutter_point(model, u_star, lam_star, branch, structural):
 _JUMP = 1e-2
 
 
-def root_locus(model: AeroelasticModel, u_bar, tol: float = 1e-4, structural_only: bool = False) -> RootLocus:
+def root_locus(model: AeroelasticModel, u_bar, tol: float = 1e-4, structural_only: bool = False,
+               callback=None) -> RootLocus:
     """Root locus of (27) at increasing reduced velocities u_bar (> 0), branches tracked continuously, and the flutter
     point: the lowest u_bar in [u_bar[0], u_bar[-1]] where a branch (only the structural ones if ``structural_only``)
     crosses into Re lam_tau >= 0 with 0 <= omega_bar <= model.omega_bar_max, bisected to ``tol`` in u_bar.
 
     Crossings at negative frequency (the lower half-plane of a complex-shift model), above omega_bar_max or that are
-    discontinuous (two branches exchanging identity) are not flutter; they are listed in RootLocus.ignored."""
+    discontinuous (two branches exchanging identity) are not flutter; they are listed in RootLocus.ignored.
+    callback(i, n): after each of the n - 1 tracked points (for a progress display)."""
     u = np.asarray(u_bar, float).ravel()
     if u.size < 2 or not np.all(np.isfinite(u)) or np.any(u <= 0) or np.any(np.diff(u) <= 0):
         raise ValueError("u_bar needs >= 2 finite, positive, increasing values")
@@ -399,7 +403,7 @@ def root_locus(model: AeroelasticModel, u_bar, tol: float = 1e-4, structural_onl
     watch = np.arange(nstruct)
     ev = np.empty((u.size, state[1].size), complex)
     ev[0] = state[1]
-    ev[1:], _ = _track(model, state, u[1:], watch)
+    ev[1:], _ = _track(model, state, u[1:], watch, callback=callback)
     cand = np.arange(nstruct) if structural_only else np.arange(ev.shape[1])
     unstable0 = tuple(int(b) for b in cand if ev[0, b].real >= 0.0)
     cand = [b for b in cand if b not in unstable0]

@@ -122,7 +122,8 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
 
     def locus():
         model = aeroelastic_model(rom, sec, axis)
-        return model, root_locus(model, u, structural_only=structural_only)
+        return model, root_locus(model, u, structural_only=structural_only,
+                                 callback=lambda i, n: report("locus", 0.95 * i / n))
 
     model, loc = stage("locus", locus)
     timings["total"] = time.perf_counter() - t_all
