@@ -1,22 +1,31 @@
-"""The ``eigenfoil record`` and ``eigenfoil view`` subcommands (Rerun recordings; logging in explorer/recording.py).
+"""The ``eigenfoil record``, ``eigenfoil record boundary`` and ``eigenfoil view`` subcommands (Rerun recordings;
+the logging functions and the entity tree are in explorer/recording.py).
 
-* ``eigenfoil record --airfoil A --mach M --alpha DEG [--grid 129x51] [--radius 10] [--structure isogai-a]
-  [--states 73] [--shift 0.5,0.5] [--circle 0,0.5,0.8 | --box X0,X1,Y0,Y1 | --count N] [--sigma RE,IM] [--corrections 5] [--omega 0:2:41]
-  [--modes 6] [--phases 16] -o recordings/NAME.rrd [--serve [--port 9090] [--grpc-port 9876]]``
+* ``eigenfoil record --airfoil A --mach M --alpha DEG [--grid 129x51] [--radius 10] [--max-iter N]
+  [--structure isogai-a] [--a V --x-alpha V --r-alpha2 V --mu V --omega-ratio V] [--states 73] [--shift 0.5,0.5]
+  [--u-max U] [--circle 0,0.5,0.8 | --box X0,X1,Y0,Y1 | --count N] [--sigma RE,IM] [--corrections 5]
+  [--omega 0:2:41] [--modes 6] [--phases 16] -o recordings/NAME.rrd [--serve [--port 9090] [--grpc-port 9876]]``
   runs one aeroelastic case (core.case.run_case: steady flow, operators about the elastic axis, Arnoldi-Ritz
   ROM, root locus, flutter), the eigenmodes in the region (core.eigenmodes.eigenmodes), an eigenmode ROM from them
-  and the direct frequency response, and records everything to NAME.rrd (written atomically). With --serve it also
-  streams each result (Newton steps, Krylov rounds, ...) to a Rerun web viewer on 127.0.0.1 as it is computed,
-  prints the viewer's address, and keeps serving after the file is saved until Ctrl-C.
-* ``eigenfoil view FILE.rrd [--port 9090] [--grpc-port 9876]`` serves the Rerun web viewer for a file on 127.0.0.1
-  (the rerun CLI shipped with rerun-sdk), prints the address and serves until Ctrl-C.
+  (core.rom.eigenmode_rom) and the direct frequency response (core.unsteady.frequency_response), and records
+  everything to NAME.rrd (written atomically). The structure and ROM options are those of ``eigenfoil flutter``,
+  the region options those of ``eigenfoil eigen``.
+* ``eigenfoil record boundary --airfoil A --alpha DEG --mach START:STOP:STEP|LIST [same case, structure, ROM and
+  region options] [--no-eigenmodes] -o recordings/NAME.rrd [--serve ...]`` runs run_case at every Mach number
+  (serially, in this process; the same u_bar points as core.boundary.compute_point) and records each point on the
+  mach_x1000 timeline as it finishes, then the boundary itself.
+* With ``--serve`` both also stream every result as it is computed (Newton steps, Krylov rounds, each Mach point) to
+  a Rerun web viewer (the rerun CLI of rerun-sdk, bound to 127.0.0.1), print its address first, save the file, and
+  keep serving until Ctrl-C.
+* ``eigenfoil view FILE.rrd [--port 9090] [--grpc-port 9876]`` serves the Rerun web viewer for a file on 127.0.0.1,
+  prints the address and serves until Ctrl-C (exit 0).
 
-Exit codes as the rest of the CLI: 0 ok, 2 bad input (one line on stderr, nothing written), 3 no convergence.
+Exit codes as the rest of the CLI: 0 ok, 2 bad input (one line on stderr, nothing written: no file under the final
+name and no temporary file), 3 no convergence (single case), 130 interrupted (nothing written).
 """
 from __future__ import annotations
 
 import argparse
-import math
 import signal
 import time
 from contextlib import contextmanager
@@ -303,16 +312,20 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
             timings["direct response"] = time.perf_counter() - t0
             for m in R.MOTIONS:
                 responses["direct"][m] = (direct[m].cl, direct[m].cm)
-            emodel = None
+            emodel, emodel_note = None, "none (no eigenvalues in the region)"
             if len(spectrum):
                 t0 = time.perf_counter()
-                emodel = eigenmode_rom(pencil, b, spectrum=spectrum, n_corrections=args.corrections, T=ops.T0,
-                                       T1=ops.T1, d=d, input_names=R.MOTIONS, output_names=("cl", "cm"))
-                ye = emodel.outputs(omega)
-                timings["eigenmode ROM"] = time.perf_counter() - t0
-                for k, m in enumerate(R.MOTIONS):
-                    responses["eigenmode"][m] = (ye[:, 0, k], ye[:, 1, k])
-            else:
+                try:
+                    emodel = eigenmode_rom(pencil, b, spectrum=spectrum, n_corrections=args.corrections, T=ops.T0,
+                                           T1=ops.T1, d=d, input_names=R.MOTIONS, output_names=("cl", "cm"))
+                except ValueError as exc:  # e.g. left vectors missing for some eigenvalues
+                    emodel_note = f"not built: {_one_line(exc)}"
+                else:
+                    ye = emodel.outputs(omega)
+                    timings["eigenmode ROM"] = time.perf_counter() - t0
+                    for k, m in enumerate(R.MOTIONS):
+                        responses["eigenmode"][m] = (ye[:, 0, k], ye[:, 1, k])
+            if emodel is None:
                 del responses["eigenmode"]
             ya = case.rom.outputs(omega)
             for k, m in enumerate(R.MOTIONS):
@@ -321,7 +334,6 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
             clock(R.log_locus, rec, case.locus)
 
             timings["recording (logging so far)"] = clock.seconds
-            fl = case.flutter
             params = {
                 "airfoil": case.airfoil, "Mach": f"{flow.mach:g}", "alpha (deg)": f"{flow.alpha_deg:g}",
                 "grid": f"{ni}x{nj}, outer radius {flow.grid.radius:g} chords, {ops.size} unknowns",
@@ -334,12 +346,12 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
                                f"{spectrum.complete}",
                 "modes recorded": f"{len(picked)} (nearest sigma first), {args.phases} phase steps",
                 "eigenmode ROM": (f"{emodel.n_states} states ({len(spectrum)} modes + {args.corrections} static "
-                                  f"corrections)" if emodel is not None else "none (no eigenvalues in the region)"),
+                                  f"corrections)" if emodel is not None else emodel_note),
                 "Arnoldi-Ritz ROM": f"{case.rom.n_states} states, shift {case.rom.shift:.4g}",
                 "frequencies": f"{omega.size} from {omega[0]:g} to {omega[-1]:g}",
                 "root locus": f"{case.locus.u_bar.size} u_bar from {case.locus.u_bar[0]:g} to "
                               f"{case.locus.u_bar[-1]:g}, {case.locus.eigenvalues.shape[1]} branches",
-                "flutter": case.locus.message if fl is not None else case.locus.message,
+                "flutter": case.locus.message,
             }
             clock(R.log_info, rec, R.info_markdown(f"eigenfoil case: {case.airfoil}, M = {flow.mach:g}, alpha = "
                                             f"{flow.alpha_deg:g} deg", params, timings, R.VIEW_NOTES))

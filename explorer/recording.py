@@ -42,8 +42,17 @@ Entity tree of a single-case recording (``root`` = "case"; all lengths in chords
     case/locus/damping/branch_KK       Scalars (Re lam_tau) on ``u_bar_x1000`` (structural branches)
     case/locus/frequency/branch_KK     Scalars (Im lam_tau = omega/omega_alpha) on ``u_bar_x1000``
 
-A flutter-boundary recording logs the same steady, spectrum and locus entities for every Mach point on the timeline
-``mach_x1000`` (not static), plus ``boundary/...`` (see :func:`log_boundary`).
+    case/plots/cp                      static plot of -Cp against x/c (upper, lower, shocks)
+
+A flutter-boundary recording logs the same steady, Cp, spectrum (eigenvalues in the region, Ritz values) and locus
+entities (without the u_bar time series) for every Mach point on the timeline ``mach_x1000`` (not static), the
+Newton steps on ``newton_step`` (numbered on across the points) and ``mach_x1000``, and
+
+    boundary/status                    TextDocument per Mach point: flutter point, 'no flutter below ...' or the failure
+    boundary/speed_index, .../frequency_ratio, .../omega_bar, .../reduced_velocity
+                                       Scalars on ``mach_x1000`` (points that flutter), logged as each point finishes
+    boundary/points                    AnyValues (static): mach, status and the four values (NaN without flutter)
+    boundary/plots/speed_index, .../frequency_ratio   static plots against Mach number
 
 Files are written atomically (:class:`Recording`): to a temporary file in the target folder, renamed to the final
 name only when the recording is complete; an error or an interrupt removes the temporary file.
@@ -55,7 +64,6 @@ import os
 import platform
 import socket
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
