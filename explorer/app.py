@@ -53,6 +53,7 @@ N_DIRECT = 21  # direct solves for the reference response (one sparse LU each)
 N_MODEL = 161  # frequencies at which the model is drawn
 VG_RANGE = (0.02, 3.0)  # omega_bar range of the V-g sweep
 VG_POINTS = 240
+PREFETCH_STATES = 160  # largest Arnoldi-Ritz model built ahead in the background (the states slider's maximum)
 LOCUS_POINTS = 60  # reduced velocities of the explorer's root locus (run_case uses 200; the flutter point is bisected)
 VIEW_RADIUS = 2.2  # chords about mid-chord shown by the field meshes
 MODE_OFFSET = np.array([0.0, -5.0, 0.0])  # where the eigenmode surface sits in the scene (beside the Mach field)
@@ -173,6 +174,7 @@ class Analysis:
             self.y_direct = np.stack([np.stack([fr[m].cl, fr[m].cm], axis=1) for m in MOTIONS], axis=2)
         self._factors: dict[complex, Any] = {}
         self._spectra: dict[complex, Any] = {}
+        self._arnoldi: dict[complex, Any] = {}  # shift -> the largest Arnoldi-Ritz model built there
         self._lock = threading.Lock()
         self.timings["total"] = time.perf_counter() - t0
         report("ready", 1.0)
@@ -221,18 +223,46 @@ class Analysis:
     def rom(self, rs: RomSpec, spectrum=None):
         """The core.rom FrequencyModel for these settings (eigenmode: pass the spectrum, else it is computed)."""
         from core.eigenmodes import blas_threads
-        from core.rom import arnoldi_rom, eigenmode_rom
+        from core.rom import eigenmode_rom
 
         ops = self.ops
+        if rs.method == "arnoldi":
+            return self.arnoldi(rs.shift, rs.states)
         with blas_threads(1):
-            if rs.method == "arnoldi":
-                return arnoldi_rom(self.pencil, self.b, rs.states, shift=rs.shift, T=ops.T0, T1=ops.T1, d=self.d,
-                                   factor=self.factor(rs.shift), input_names=MOTIONS, output_names=OUTPUTS)
             sp = spectrum if spectrum is not None else self.spectrum(rs.shift, rs.modes)
             keep = np.arange(min(rs.modes, len(sp)))
             return eigenmode_rom(self.pencil, self.b, spectrum=sp, modes=keep, n_corrections=rs.corrections,
                                  T=ops.T0, T1=ops.T1, d=self.d, factor=self.factor(rs.shift),
                                  input_names=MOTIONS, output_names=OUTPUTS)
+
+    def arnoldi(self, shift: complex, k: int):
+        """Arnoldi-Ritz model with k states at the shift (core.rom.arnoldi_rom). A model of k states is the leading
+        part of any larger one at the same shift (block Arnoldi builds its basis block after block, the same steps
+        whatever k, and H = V^H K V is the exact Galerkin matrix, so H_k, beta_k and C_k are the leading blocks), so
+        once a larger model exists at this shift a smaller one costs no solve: :func:`arnoldi_prefix`."""
+        from core.eigenmodes import blas_threads
+        from core.rom import arnoldi_rom
+
+        shift, k = complex(shift), int(k)
+        with self._lock:
+            big = self._arnoldi.get(shift)
+        if big is not None and (big.n_states >= k or big.info.get("invariant")):
+            return arnoldi_prefix(big, k)
+        with blas_threads(1):
+            model = arnoldi_rom(self.pencil, self.b, k, shift=shift, T=self.ops.T0, T1=self.ops.T1, d=self.d,
+                                factor=self.factor(shift), input_names=MOTIONS, output_names=OUTPUTS)
+        with self._lock:
+            big = self._arnoldi.get(shift)
+            if big is None or model.n_states > big.n_states:
+                self._arnoldi[shift] = model
+                while len(self._arnoldi) > 4:
+                    self._arnoldi.pop(next(iter(self._arnoldi)))
+        return model
+
+    def has_arnoldi(self, shift: complex, k: int) -> bool:
+        with self._lock:
+            big = self._arnoldi.get(complex(shift))
+        return big is not None and (big.n_states >= k or bool(big.info.get("invariant")))
 
     def build(self, rs: RomSpec, spectrum=None) -> "ModelView":
         t0 = time.perf_counter()
@@ -250,6 +280,25 @@ class Analysis:
         g = self.grid
         r = np.hypot(g.x - 0.5, g.y).max(axis=0)
         return int(max(2, np.searchsorted(r, VIEW_RADIUS) + 1))
+
+
+def arnoldi_prefix(model, k: int):
+    """The k-state Arnoldi-Ritz model contained in a larger one at the same shift (see Analysis.arnoldi)."""
+    from core.rom import FrequencyModel
+
+    if k >= model.n_states:
+        return model
+    t0 = time.perf_counter()
+    info = {"k_requested": int(k), "invariant": False, "prefix_of": model.n_states,
+            "lu_seconds": 0.0, "build_seconds": 0.0, "seconds": 0.0}
+    m = FrequencyModel(np.eye(k), model.E[:k, :k], model.B[:, :k], model.C[:, :k], model.D, model.shift,
+                       model.basis[:, :k], (k,), "arnoldi", model.input_names, model.output_names, ("arnoldi",), info,
+                       model.evaluator)
+    ritz = m.poles()
+    ritz = ritz[np.abs(ritz - m.shift) < 1e14 * (1 + abs(m.shift))]
+    info["ritz"] = ritz[np.argsort(np.abs(ritz - m.shift))]
+    info["seconds"] = info["build_seconds"] = time.perf_counter() - t0
+    return m
 
 
 def u_bar_grid(section) -> np.ndarray:
@@ -322,7 +371,11 @@ class ModelView:
         s = model.shift
         sysm = an.ops.system
         if rs.method == "arnoldi":
-            nu, W = np.linalg.eig(np.asarray(model.E))
+            part = model._parts[0]  # the evaluator's eigendecomposition of H when it made one (no second eig)
+            if getattr(part, "W", None) is not None and getattr(part, "nu", None) is not None:
+                nu, W = np.asarray(part.nu), np.asarray(part.W)
+            else:
+                nu, W = np.linalg.eig(np.asarray(model.E))
             ok = np.abs(nu) > 1e-14 * max(1.0, np.abs(nu).max())
             lam = s + 1.0 / nu[ok]
             order = np.argsort(np.abs(lam - s))
@@ -608,9 +661,12 @@ def locus_figure(view: ModelView, u_bar: float, state: dict) -> Figure:
 # Background work: one thread, latest submission per kind wins
 # ----------------------------------------------------------------------------------------------------------------------
 
+PRIORITY = ("case", "spectrum", "locus", "prefetch")  # order in which pending kinds of background jobs are taken
+
+
 class LatestWins:
-    """One worker thread. submit(kind, fn) replaces any pending job of that kind; kinds run in submission order of
-    their first pending job ('case' jobs are taken before others). Exceptions are logged, never raised."""
+    """One worker thread. submit(kind, fn) replaces any pending job of that kind; pending kinds are taken in the
+    order of PRIORITY. Exceptions are logged, never raised."""
 
     def __init__(self, name: str = "explorer-worker"):
         self._cv = threading.Condition()
@@ -632,7 +688,7 @@ class LatestWins:
                     self._cv.wait()
                 if self._stopped:
                     return
-                kind = "case" if "case" in self._pending else next(iter(self._pending))
+                kind = min(self._pending, key=lambda k: PRIORITY.index(k) if k in PRIORITY else len(PRIORITY))
                 fn = self._pending.pop(kind)
                 self._busy = True
             try:
@@ -773,7 +829,7 @@ class Explorer:
             self.method_in = gui.add_dropdown("Method", tuple(METHODS.values()), initial_value=METHODS[r.method])
             self.shift_re_in = gui.add_slider("Shift Re", -1.0, 2.0, 0.05, float(r.shift.real))
             self.shift_im_in = gui.add_slider("Shift Im", -0.5, 3.0, 0.05, float(r.shift.imag))
-            self.states_in = gui.add_slider("States (Arnoldi)", 2, 160, 1, int(r.states))
+            self.states_in = gui.add_slider("States (Arnoldi)", 2, PREFETCH_STATES, 1, int(r.states))
             self.modes_in = gui.add_slider("Modes (eigenmode)", 1, 200, 1, int(r.modes))
             self.corrections_in = gui.add_slider("Static corrections", 0, 6, 1, int(r.corrections))
         with gui.add_folder("Flutter"):
@@ -965,6 +1021,22 @@ class Explorer:
         self.last_update_seconds["model"] = time.perf_counter() - t0
         if view.aeroelastic is not None:
             self.worker.submit("locus", lambda: self._compute_locus(an, view))
+        if rs.method == "arnoldi" and not an.has_arnoldi(rs.shift, PREFETCH_STATES):
+            self.worker.submit("prefetch", lambda: self._prefetch(an, rs.shift))
+
+    def _prefetch(self, an: Analysis, shift: complex):
+        """Build larger Arnoldi-Ritz models at the current shift in the background (doubling, up to the slider's
+        maximum), so that later changes of the number of states take the leading part of one (no solves)."""
+        if self.analysis is not an or self.rom_spec.shift != shift:
+            return
+        with an._lock:
+            have = an._arnoldi.get(complex(shift))
+        k = min(PREFETCH_STATES, 2 * (have.n_states if have is not None else 20))
+        if have is not None and (have.n_states >= PREFETCH_STATES or have.info.get("invariant")):
+            return
+        an.arnoldi(shift, k)
+        if k < PREFETCH_STATES:
+            self.worker.submit("prefetch", lambda: self._prefetch(an, shift))
 
     def _compute_spectrum(self, an: Analysis, rs: RomSpec):
         t0 = time.perf_counter()

@@ -125,6 +125,20 @@ def test_case_is_linearised_about_the_elastic_axis(analysis):
     assert analysis.y_direct.shape == (21, 2, 2)
 
 
+def test_smaller_arnoldi_models_are_the_leading_part_of_larger_ones(analysis):
+    """What makes the states slider cheap: the k-state model taken from a larger one at the same shift is the
+    model arnoldi_rom(k) builds (same response, same Ritz values), block boundary or not."""
+    big = analysis.arnoldi(0.5 + 0.5j, 60)
+    assert big.n_states == 60
+    w = np.linspace(0.0, 2.0, 41)
+    for k in (6, 17, 40):
+        m = analysis.arnoldi(0.5 + 0.5j, k)
+        assert m.info.get("prefix_of") == 60
+        ref = api_arnoldi(analysis, k)
+        np.testing.assert_allclose(m.outputs(w), ref.outputs(w), rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(np.sort_complex(m.poles()), np.sort_complex(ref.poles()), rtol=1e-9)
+
+
 def test_initial_state_matches_the_api(explorer, analysis):
     ex = explorer
     rom = api_arnoldi(analysis, 40)
