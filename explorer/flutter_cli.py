@@ -38,7 +38,10 @@ STRUCTURE_OPTIONS = (("a", "a", "elastic axis, semichords aft of mid-chord (x_ea
                      ("x_alpha", "x-alpha", "centre of gravity aft of the elastic axis, semichords"),
                      ("r_alpha2", "r-alpha2", "squared radius of gyration about the elastic axis, semichords^2 (> 0)"),
                      ("mu", "mu", "mass ratio m / (pi rho b^2) (> 0)"),
-                     ("omega_ratio", "omega-ratio", "omega_h / omega_alpha (> 0)"))
+                     ("omega_ratio", "omega-ratio", "omega_h / omega_alpha (> 0)"),
+                     ("damping_h", "damping-h", "hysteretic structural damping g_h of plunge (>= 0; --method vg only)"),
+                     ("damping_alpha", "damping-alpha", "hysteretic structural damping g_alpha of pitch (>= 0; "
+                      "--method vg only)"))
 MAX_U_POINTS = 5000
 
 
@@ -156,6 +159,9 @@ def _rom_options(args, section):
     from explorer import rom_cli
 
     cli = _cli()
+    if getattr(args, "method", "rom") == "rom" and (section.damping_h or section.damping_alpha):
+        raise cli.InputError("structural damping (--damping-h, --damping-alpha) needs --method vg: hysteretic "
+                             "damping is defined for harmonic motion only, not for the root locus")
     states = DEFAULT_STATES if args.states is None else args.states
     if not 6 <= states <= rom_cli.MAX_STATES:
         raise cli.InputError(f"argument --states: must be between 6 and {rom_cli.MAX_STATES}, got {states}")

@@ -249,6 +249,8 @@ def test_cli_flutter_vg_method():
     (["--states", "2"], "--states"),
     (["--u-max", "0.3"], "--u-max"),
     (["--method", "rom", "--omega", "0.1:1:10"], "only with --method vg"),
+    (["--damping-alpha", "0.01"], "needs --method vg"),
+    (["--method", "vg", "--damping-h", "-0.01"], "damping must be >= 0"),
 ])
 def test_cli_flutter_bad_input(extra, text):
     code, out, err = cli("flutter", "--airfoil", "naca0006", "--mach", "0.1", "--alpha", "0", "--grid", "65x25",
