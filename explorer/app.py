@@ -934,6 +934,8 @@ class Explorer:
         spec = self.current_case_spec()
         if self.analysis is not None and spec == self.analysis.spec:
             return
+        self.progress_bar.value = 0.0
+        self.progress_bar.visible = True
         self._set_status(f"queued: {spec.describe()}")
         self.worker.submit("case", lambda: self._compute_case(spec))
 

@@ -145,6 +145,15 @@ def test_page_sliders_and_readouts(explorer, page):
     st = branch_state(am, locus, 9.5, locus.flutter.branch)
     wait_for(lambda: f"damping {st['damping']:.5f}" in panel_text(pg), what="branch readout for the new model")
 
+    # a second tab shows the same state (the panel is shared by every client)
+    pg2 = pg.context.browser.new_page()  # a second tab (its own browser context)
+    try:
+        pg2.goto(ex.url)
+        wait_for(lambda: "Arnoldi-Ritz, 24 states" in panel_text(pg2), what="second tab shows 24 states")
+        assert number_box(pg2, "Reduced velocity u_bar").input_value() == "9.5"
+    finally:
+        pg2.close()
+
     time.sleep(0.5)
     ARTIFACT.parent.mkdir(parents=True, exist_ok=True)
     pg.screenshot(path=str(ARTIFACT))

@@ -271,6 +271,7 @@ def test_case_recompute_in_background_latest_wins(explorer, analysis):
     ex.mach_in.value = 0.72
     ex.mach_in.value = 0.7  # supersedes 0.72 if that one has not started yet
     t0 = time.perf_counter()
+    assert ex.progress_bar.visible or ex.analysis.spec.mach != 0.75
     # the page stays responsive while the case is computed
     assert urllib.request.urlopen(f"http://127.0.0.1:{ex.port}/", timeout=5).status == 200
     ex.ubar_in.value = 4.0  # a slider on the old case still answers at once
@@ -336,17 +337,51 @@ def test_listens_on_localhost_only(explorer):
     assert listening_addresses(explorer.port) == ["127.0.0.1"]
 
 
+def test_mode_selector(explorer, analysis):
+    """The selected mode is drawn from its shape on the grid: the Ritz vector of the API's model."""
+    ex = explorer
+    rom = api_arnoldi(analysis, 40)
+    nu, W = np.linalg.eig(np.asarray(rom.E))
+    lam = rom.shift + 1.0 / nu
+    order = np.argsort(np.abs(lam - rom.shift))
+    J = analysis.field_rings()
+    for k in (0, 3):
+        ex.mode_in.value = ex.mode_in.options[k]
+        ref = analysis.ops.system.grid_field(np.asarray(rom.basis) @ W[:, order[k]])[:, :J]
+        assert ex.mode_in.value.startswith(f"mode {k}: {lam[order[k]].real:+.3f}")
+        z = ex.meshes["mode"].vertices[:, 2].reshape(ref.shape)  # 0.6 Re(F e^{j phase}) / max |F|
+        F = ex.view.mode_fields[:, :J, k]
+        np.testing.assert_allclose(z, 0.6 * np.real(F * np.exp(1j * ex._phase)) / np.abs(F).max(), atol=1e-12)
+        c = np.vdot(ref.ravel(), F.ravel()) / np.vdot(ref.ravel(), ref.ravel())  # same shape up to a complex factor
+        assert np.abs(F - c * ref).max() < 1e-8 * np.abs(F).max()
+
+
 def test_export(explorer, tmp_path):
+    """The export button (clicked by a client) writes GLB, PLY, the state and a Rerun recording."""
     import trimesh
 
     ex = explorer
-    out = ex.export(tmp_path)
+    ex.recordings = tmp_path
+    ws = raw_client(ex)
+    try:
+        send_update(ws, ex.export_btn._impl.uuid, True)
+        wait = time.time()
+        while not list(tmp_path.glob("*.rrd")) and time.time() - wait < 60:
+            time.sleep(0.1)
+    finally:
+        ws.close()
+    time.sleep(0.2)
+    files = sorted(tmp_path.iterdir())
+    out = {"glb": next(p for p in files if p.suffix == ".glb"),
+           "ply_mach": next(p for p in files if p.name.endswith("-mach.ply")),
+           "recording": next(p for p in files if p.suffix == ".rrd"),
+           "state": next(p for p in files if p.suffix == ".json")}
+    assert "Exported" in ex.export_md.content
     glb = trimesh.load(out["glb"], force="scene")
     assert set(glb.geometry) >= {"mach", "airfoil", "mode"}
     mach = trimesh.load(out["ply_mach"], process=False)
     J = ex.analysis.field_rings()
     assert len(mach.vertices) == ex.analysis.grid.ni * J
-    assert "recording" in out, ex.errors
     from rerun.chunk import RrdReader
 
     paths = {c.entity_path for c in RrdReader(str(out["recording"])).stream().to_chunks()}
