@@ -476,6 +476,7 @@ def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_st
                 if case is not None:
                     if not grid_logged:
                         clock(R.log_grid, rec, case.steady.grid)
+                        clock(R.log_mesh_topology, rec, "case/steady/mach", case.steady.grid)
                         grid_logged = True
                     message = case.locus.message
                     f = case.flutter

@@ -33,10 +33,10 @@ Entity tree of a single-case recording (``root`` = "case"; all lengths in chords
     case/response/METHOD/MOTION/Q      Scalars on the timeline ``omega_bar_x1000`` (sequence = round(1000 omega_bar)):
                                        METHOD direct | eigenmode | arnoldi, MOTION plunge | pitch,
                                        Q cl_re | cl_im | cm_re | cm_im; AnyValues ``omega`` on case/response/omega
+    case/locus                         AnyValues ``u_bar`` (= RootLocus.u_bar), ``structural_branches``
     case/locus/branch_KK               LineStrips2D at (Re, -Im) of lam_tau (structural units: Im = omega/omega_alpha,
                                        Re = damping rate), one 2-point strip per u_bar interval coloured by u_bar;
-                                       AnyValues ``u_bar``, ``re``, ``im`` (= RootLocus.eigenvalues[:, KK]),
-                                       ``structural``
+                                       AnyValues ``re``, ``im`` (= RootLocus.eigenvalues[:, KK]), ``structural``
     case/locus/flutter                 Points2D at the flutter eigenvalue, labelled; AnyValues of the FlutterPoint
     case/locus/current                 Points2D on the timeline ``u_bar_x1000``: the eigenvalues at that u_bar
     case/locus/damping/branch_KK       Scalars (Re lam_tau) on ``u_bar_x1000`` (structural branches)
@@ -173,16 +173,26 @@ def log_grid(rec, grid, root: str = "case", static: bool = True) -> None:
             static=static)
 
 
-def log_steady(rec, flow, root: str = "case", static: bool = True) -> None:
-    """Local Mach number on the grid (coloured mesh and colour bar), surface Cp, shocks."""
+def log_mesh_topology(rec, path: str, grid) -> None:
+    """Static vertex positions and triangles of a grid mesh whose colours change along a timeline."""
+    import rerun as rr
+
+    rec.log(path, rr.Mesh3D.from_fields(vertex_positions=_vertices(grid), triangle_indices=_triangles(grid)),
+            static=True)
+
+
+def log_steady(rec, flow, root: str = "case", static: bool = True, topology: bool = True) -> None:
+    """Local Mach number on the grid (coloured mesh and colour bar), surface Cp, shocks. topology False: only the
+    vertex colours of the mesh (its positions and triangles were logged once with :func:`log_mesh_topology`)."""
     import rerun as rr
 
     grid = flow.grid
     mach = np.asarray(flow.node_mach, float)
     lo, hi = mach_range(flow.max_mach)
-    rec.log(f"{root}/steady/mach",
-            rr.Mesh3D(vertex_positions=_vertices(grid), triangle_indices=_triangles(grid),
-                      vertex_colors=mach_colours(mach.ravel(), hi)),
+    colours = mach_colours(mach.ravel(), hi)
+    mesh = (rr.Mesh3D(vertex_positions=_vertices(grid), triangle_indices=_triangles(grid), vertex_colors=colours)
+            if topology else rr.Mesh3D.from_fields(vertex_colors=colours))
+    rec.log(f"{root}/steady/mach", mesh,
             rr.AnyValues(mach=mach.ravel(), colour_range=[lo, hi], max_mach=flow.max_mach), static=static)
     _log_mach_scale(rec, f"{root}/steady/mach_scale", hi, static)
     surf = flow.surface
@@ -540,12 +550,13 @@ def log_locus(rec, locus, root: str = "case", static: bool = True, timelines: bo
     lo, hi = float(u[0]), float(u[-1])
     cols = sequential_colours(0.5 * (u[:-1] + u[1:]), lo, hi)
     structural = np.asarray(locus.branch_is_structural, bool)
+    rec.log(f"{root}/locus", rr.AnyValues(u_bar=u, structural_branches=np.flatnonzero(structural)), static=static)
     for b in range(ev.shape[1]):
         pos = _plane(ev[:, b])
         segs = np.stack([pos[:-1], pos[1:]], axis=1)
         rec.log(f"{root}/locus/branch_{b:02d}",
                 rr.LineStrips2D(segs, colors=cols, radii=rr.Radius.ui_points(2.0 if structural[b] else 1.0)),
-                rr.AnyValues(u_bar=u, re=ev[:, b].real, im=ev[:, b].imag, structural=bool(structural[b])),
+                rr.AnyValues(re=ev[:, b].real, im=ev[:, b].imag, structural=bool(structural[b])),
                 static=static)
     f = locus.flutter
     if f is not None:
@@ -597,7 +608,7 @@ def log_boundary_point(rec, mach: float, case=None, spectrum=None, message: str 
         for sub in ("steady", "plots", "spectrum", "locus"):
             rec.log(f"{root}/{sub}", rr.Clear(recursive=True))
     else:
-        log_steady(rec, case.steady, root=root, static=False)
+        log_steady(rec, case.steady, root=root, static=False, topology=False)
         ritz = case.rom.info.get("ritz")
         if spectrum is not None:
             log_spectrum(rec, spectrum, root=root, static=False, ritz=ritz)

@@ -272,11 +272,11 @@ def test_root_locus_and_flutter(recorded, api):
     _, ents, _ = recorded
     locus = api["case"].locus
     ev = locus.eigenvalues
+    np.testing.assert_array_equal(values(ents["/case/locus"], "u_bar")[0], locus.u_bar)
     branches = sorted(e for e in ents if e.startswith("/case/locus/branch_"))
     assert len(branches) == ev.shape[1]
     for b in range(ev.shape[1]):
         bat = ents[f"/case/locus/branch_{b:02d}"]
-        np.testing.assert_array_equal(values(bat, "u_bar")[0], locus.u_bar)
         np.testing.assert_allclose(np.array(values(bat, "re")[0]) + 1j * np.array(values(bat, "im")[0]), ev[:, b],
                                    **TIGHT)
         assert values(bat, "structural")[0] == [bool(locus.branch_is_structural[b])]
