@@ -13,6 +13,30 @@ boundary: the 15-point boundaries (M = 0.5:0.85:0.025) of NACA 64A010 (alpha = 1
     locus); CSV in recordings/ (gitignored) and where the dip bottoms out.
 references: the Theodorsen check section with NACA 0006 at M = 0.1 (u_bar 2.184, omega/omega_alpha 0.649, V-g with
     Theodorsen) and NACA 0004 at M = 0.5 with Isogai A (flat-plate Possio speed index 2.083), on 129x51.
+
+Measured 2026-12-13 on the shared 2-core machine (129x51, s = 0.5 + 0.5j; results/ holds the CSVs and the JSON):
+
+* agreement, flutter u_bar (deviation from V-g direct):
+      M = 0.75: V-g direct 8.74441 (speed index 1.12890, omega/omega_alpha 1.14268, omega_bar 0.26135);
+                K = 37 7.66911 (-12.3 %), 49 (a spurious crossing at 2.00), 73 8.79058 (+0.53 %), 97 +0.30 %,
+                121 +0.003 %, 181 8.74441 (0.000 %)
+      M = 0.80: V-g direct 3.44570 (0.44484, 0.77761, 0.45135);
+                K = 37 3.97897 (+15.5 %), 49 +20.5 %, 73 +0.20 %, 97 +0.93 %, 121 +0.06 %, 181 3.44570 (-0.000 %)
+  The 37-state model is 10-50 % wrong in Qhat near the flutter frequency (the paper's 37 states do not suffice for
+  these operators); 121 states are within 0.1 %, 181 exact to 5 digits. K = 37 about s = 0.1 + 0.3j: -0.06 %, +1.1 %.
+* boundaries, 181 states, speed index: NACA 64A010 alpha 1: 1.926 (M 0.5) ... 1.048 (0.7), 1.129 (0.75),
+  0.596 (0.775), 0.445 (0.8), 0.365 (0.8125), 0.215 (0.825), 0.231 (0.8375), 0.252 (0.85): the dip bottoms out at
+  M = 0.825 (steady c_l 0.85 there: a strong-shock full-potential solution). NACA 0012 alpha 0: 1.782 (0.5) ...
+  0.489 (0.8), 0.397 (0.825), 0.320 (0.85), then 2.013 at 0.875 (the other mode flutters), no steady convergence
+  at 0.9: the bottom lies at M ~ 0.85. ROM check (rom_error) <= 1.1 %.
+  Wall time of a 15-point boundary, 2 local workers, machine load ~9 (others' jobs): 73 states 208 s (64A010),
+  174 s (0012); 181 states 504 s, 334 s. Per point (73 states, mean): steady 13.0 s, operators 3.9 s, ROM 2.6 s,
+  locus 3.5 s; alone on the machine a 73-state point takes ~3-6 s (steady 1.3-4 s, operators 0.4 s, ROM 0.5 s,
+  locus 1.1 s).
+* references: NACA 0006 M = 0.1, Theodorsen section: u_bar 2.1605 (V-g direct and K = 181), -1.08 % from 2.184,
+  omega/omega_alpha 0.6534 (+0.7 %); K = 73: 2.16095. NACA 0004 M = 0.5, Isogai A: speed index 1.9772 (-5.1 % from
+  the flat plate 2.083); thickness series 0002 2.0199, 0004 1.9772, 0008 1.8892, 0012 1.7823 extrapolates to
+  2.055-2.071 at zero thickness (-0.6 to -1.3 %).
 """
 from __future__ import annotations
 
