@@ -44,6 +44,7 @@ RESULT_COLUMNS = ("mach", "status", "reduced_velocity", "speed_index", "frequenc
                   "linearise_seconds", "rom_seconds", "locus_seconds", "total_seconds", "worker", "message")
 COLUMNS = RESULT_COLUMNS + CASE_COLUMNS
 RETRY_STATUSES = ("error",)
+ROM_ERROR_WARN = 0.01  # a flutter point whose ROM is further than this from the direct solves says so in its row
 
 
 class SchedulerError(RuntimeError):
@@ -139,7 +140,10 @@ def compute_point(case: BoundaryCase, mach: float) -> dict:
             err = float(np.max(rom_accuracy(c.rom, c.ops, c.section, f.omega_bar * np.array(CHECK_FACTORS))))
         row.update(status="flutter", reduced_velocity=_fmt(f.reduced_velocity), speed_index=_fmt(f.speed_index),
                    frequency_ratio=_fmt(f.frequency_ratio), omega_bar=_fmt(f.omega_bar), branch=str(f.branch),
-                   structural_branch=_fmt(f.structural), rom_error=_fmt(err), message=c.locus.message,
+                   structural_branch=_fmt(f.structural), rom_error=_fmt(err),
+                   message=c.locus.message + (f"; ROM error {err:.1%} near the flutter frequency (above "
+                                              f"{ROM_ERROR_WARN:.0%}): use more states" if err > ROM_ERROR_WARN
+                                              else ""),
                    total_seconds=_fmt(time.perf_counter() - t0))
     return row
 

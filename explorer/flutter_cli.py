@@ -447,6 +447,8 @@ def _row_line(r) -> str:
                 f"omega/omega_alpha {float(r['frequency_ratio']):.4f})")
     else:
         what = f"{r['status']}: {r['message'][:120]}"
+    if r["status"] == "flutter" and r.get("rom_error") and float(r["rom_error"]) > 0.01:
+        what += f"; ROM error {float(r['rom_error']):.1%} near the flutter frequency: use more --states"
     secs = f" [{float(r['total_seconds']):.1f} s]" if r.get("total_seconds") else ""
     return f"M = {m:.4f}  {what}{secs}"
 
