@@ -205,29 +205,34 @@ def arnoldi(ops: LinearOperators, states: int = DEFAULT_STATES, shift=DEFAULT_SH
 
 def eigen(ops: LinearOperators, region=DEFAULT_REGION, shift=None, corrections: int = DEFAULT_CORRECTIONS,
           spec: Spectrum | None = None, **eig_kwargs) -> AeroROM:
-    """Eigenmode model (10)-(13), (28)-(30): every eigenmode in ``region`` (shift-invert Krylov about ``shift``,
-    default the region's centre) plus ``corrections`` static corrections. ``spec``: a Spectrum (with left vectors)
+    """Eigenmode model (10)-(13), (28)-(30): every eigenmode in ``region`` (shift-invert Krylov about the region's
+    centre; for a Count region about ``shift``) plus ``corrections`` static corrections about ``shift`` (default the
+    region's centre). ``spec``: a Spectrum (with left vectors)
     of these operators to reuse instead of computing one."""
     corrections = int(corrections)
     if corrections < 0:
         raise ValueError(f"corrections must be >= 0, got {corrections}")
+    s = None if shift is None else complex(shift)
+    if s is not None and not np.isfinite(s):
+        raise ValueError("the shift must be a finite complex number")
     t0 = time.perf_counter()
     P = pencil(ops)
+    factor = None
     if spec is None:
-        s = None if shift is None else complex(shift)
-        if s is not None and not np.isfinite(s):
-            raise ValueError("the shift must be a finite complex number")
-        sigma = region.default_sigma() if s is None else s
+        # The Krylov iteration runs about the region's centre whatever the model's shift: the region is complete once
+        # every eigenvalue within its bound max |z - sigma| has converged, and that bound is smallest about the
+        # centre (ROM2, shift 0.75 + 1j outside its box: bound 2.15 about the shift, 1.36 about the box centre).
+        sigma = s if (isinstance(region, Count) and s is not None) else region.default_sigma()
         factor = P.factor(sigma)
         spec = eigenmodes(P, region=region, sigma=sigma, factor=factor, left=True, **eig_kwargs)
         _warn_spectrum(spec, "eigenmode model")
-    else:
-        factor = None
+    s_rom = spec.sigma if s is None else s
     b, T, T1, d = rom_inputs(ops)
-    model = eigenmode_rom(P, b, spectrum=spec, n_corrections=corrections, T=T, T1=T1, d=d, factor=factor,
+    model = eigenmode_rom(P, b, spectrum=spec, shift=s_rom, n_corrections=corrections, T=T, T1=T1, d=d,
+                          factor=factor if factor is not None and factor.sigma == s_rom else None,
                           input_names=MOTIONS, output_names=OUTPUTS)
     return AeroROM("eigen", model, ops.axis, time.perf_counter() - t0, spec,
-                   {"region": spec.region, "shift": spec.sigma, "corrections": corrections, "modes": len(spec)})
+                   {"region": spec.region, "shift": s_rom, "corrections": corrections, "modes": len(spec)})
 
 
 def build(ops: LinearOperators, method: str, **options) -> AeroROM:
