@@ -29,10 +29,10 @@ Measured 2026-12-13 on the shared 2-core machine (129x51, s = 0.5 + 0.5j; result
   M = 0.825 (steady c_l 0.85 there: a strong-shock full-potential solution). NACA 0012 alpha 0: 1.782 (0.5) ...
   0.489 (0.8), 0.397 (0.825), 0.320 (0.85), then 2.013 at 0.875 (the other mode flutters), no steady convergence
   at 0.9: the bottom lies at M ~ 0.85. ROM check (rom_error) <= 1.1 %.
-  Wall time of a 15-point boundary, 2 local workers, machine load ~9 (others' jobs): 73 states 208 s (64A010),
-  174 s (0012); 181 states 504 s, 334 s. Per point (73 states, mean): steady 13.0 s, operators 3.9 s, ROM 2.6 s,
-  locus 3.5 s; alone on the machine a 73-state point takes ~3-6 s (steady 1.3-4 s, operators 0.4 s, ROM 0.5 s,
-  locus 1.1 s).
+  Wall time of a 15-point boundary, 2 local workers, 73 states, on a quiet machine (load ~3 with the 2 workers):
+  102 s (64A010; per point mean (max): steady 5.6 (26.3) s, operators 2.0 (3.2) s, ROM 1.5 (2.0) s, root locus
+  2.2 (3.0) s, total with the ROM check against 3 direct solves 12.6 (34.9) s) and 73 s (0012: 2.9, 1.7, 1.3, 1.9,
+  8.7 s). Under load ~9 (others' jobs): 208 s and 174 s; 181 states: 504 s and 334 s (locus 32 s per point).
 * references: NACA 0006 M = 0.1, Theodorsen section: u_bar 2.1605 (V-g direct and K = 181), -1.08 % from 2.184,
   omega/omega_alpha 0.6534 (+0.7 %); K = 73: 2.16095. NACA 0004 M = 0.5, Isogai A: speed index 1.9772 (-5.1 % from
   the flat plate 2.083); thickness series 0002 2.0199, 0004 1.9772, 0008 1.8892, 0012 1.7823 extrapolates to
