@@ -458,7 +458,10 @@ def _qhat_from_pair(cl, cm, axis_from, axis_to):
 
 
 def qhat_direct(ops, section: TypicalSection, omegas) -> np.ndarray:
-    """Qhat (n, 2, 2) of (31) from the direct frequency response of the linearised operators (any pitch axis)."""
+    """Qhat (n, 2, 2) of (31) from the direct frequency response of the linearised operators (any pitch axis; if it
+    is not the elastic axis the coefficients are moved by transfer_pitch_axis, which neglects the steady chordwise
+    force times the pivot's displacement, a term of order c_d (tests/test_aeroelastic.py): linearise about the
+    elastic axis, as run_case does, for the exact coefficients)."""
     from .unsteady import frequency_response
 
     w = np.atleast_1d(np.asarray(omegas, float))

@@ -283,3 +283,26 @@ def test_cli_boundary_unreachable_scheduler_fails_fast(tmp_path, monkeypatch):
     assert time.perf_counter() - t0 < 10
     assert code == 2 and err.count("\n") == 1 and "scheduler" in err and "127.0.0.1:9" in err, err
     assert not out_csv.exists()
+
+
+def test_linearisation_about_an_axis_ahead_of_the_airfoil(theodorsen_case):
+    """Isogai's elastic axis is half a chord ahead of the leading edge. Pitch about x = -0.5 is pitch about the
+    quarter chord plus a plunge (rigid motion, linear in the axis), so the coefficients of operators linearised about
+    -0.5 must equal those about 0.25 moved by transfer_pitch_axis (core/typical_section.py), up to the one term that
+    formula neglects: the steady chordwise force (pressure drag c_d, numerically 1.4e-4 here) times the vertical
+    displacement of the new moment reference in pitch, d = 0.25 - (-0.5) chords per radian: cm_alpha -= d c_d."""
+    from core.typical_section import transfer_pitch_axis
+    from core.unsteady import frequency_response, linearise
+
+    w = [0.2, 0.8]
+    r = {}
+    for axis in (0.25, -0.5):
+        fr = frequency_response(linearise(theodorsen_case.steady, axis), w)
+        r[axis] = fr
+    a, b = r[0.25], r[-0.5]
+    moved = transfer_pitch_axis(a["plunge"].cl, a["pitch"].cl, a["plunge"].cm, a["pitch"].cm, 0.25, -0.5)
+    scale = np.abs(moved["cm_alpha"]).max()
+    moved["cm_alpha"] = moved["cm_alpha"] - 0.75 * theodorsen_case.steady.cd
+    for key, val in (("cl_h", b["plunge"].cl), ("cl_alpha", b["pitch"].cl), ("cm_h", b["plunge"].cm),
+                     ("cm_alpha", b["pitch"].cm)):
+        np.testing.assert_allclose(val, moved[key], rtol=0, atol=1e-7 * scale, err_msg=key)
