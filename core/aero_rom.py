@@ -47,6 +47,10 @@ DEFAULT_STATES = 73
 DEFAULT_REGION = circle(0.0, 0.5, 0.8)  # the paper's ROM1 (valid for 0 <= omega_bar <= 1)
 DEFAULT_CORRECTIONS = 5
 RESIDUAL_WARN = 1e-8  # relative residual (normwise backward error) above which an eigenpair is reported
+#: First Krylov request of an eigenmode model: one per K0_UNKNOWNS unknowns (at least 24). Only a first guess (the
+#: request grows until the region is complete), but every extra round repeats the work: ROM1 at 129x51 (N = 6601)
+#: needs 150 eigenvalues about its centre; from 24 it took three rounds (23 s), from 137 one (14 s).
+K0_UNKNOWNS = 48
 VALIDITY_FACTOR = 1.0  # (|j w - s| / R)^Nc of (30) above which an eigenmode model is outside its range
 
 
@@ -224,6 +228,8 @@ def eigen(ops: LinearOperators, region=DEFAULT_REGION, shift=None, corrections: 
         # centre (ROM2, shift 0.75 + 1j outside its box: bound 2.15 about the shift, 1.36 about the box centre).
         sigma = s if (isinstance(region, Count) and s is not None) else region.default_sigma()
         factor = P.factor(sigma)
+        if not isinstance(region, Count):
+            eig_kwargs.setdefault("k0", max(24, P.n // K0_UNKNOWNS))
         spec = eigenmodes(P, region=region, sigma=sigma, factor=factor, left=True, **eig_kwargs)
         _warn_spectrum(spec, "eigenmode model")
     s_rom = spec.sigma if s is None else s
