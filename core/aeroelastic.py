@@ -35,6 +35,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import brentq, linear_sum_assignment
 
+from .aero_rom import rom_inputs as _aero_rom_inputs
 from .typical_section import (TypicalSection, VgResult, _vg_sampled, _z_to_vg, qhat_from_coefficients,
                               transfer_pitch_axis, vg_eigenvalues)
 
@@ -51,10 +52,9 @@ _INF = 1e10
 
 
 def rom_inputs(ops):
-    """The right-hand sides b (3, n, 2) and feedthrough d = (d0, d1, None) of plunge and pitch for arnoldi_rom."""
-    b = np.stack([ops.b["plunge"], ops.b["pitch"]], -1)
-    d = (np.stack([ops.d["plunge"][0], ops.d["pitch"][0]], 1),
-         np.stack([ops.d["plunge"][1], ops.d["pitch"][1]], 1), None)
+    """The right-hand sides b (3, n, 2) and feedthrough d = (d0, d1, None) of plunge and pitch for arnoldi_rom
+    (:func:`core.aero_rom.rom_inputs` without the load operators)."""
+    b, _, _, d = _aero_rom_inputs(ops)
     return b, d
 
 

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .aero_rom import DEFAULT_SHIFT, DEFAULT_STATES
 from .typical_section import TypicalSection
 
 __all__ = ["BoundaryCase", "COLUMNS", "CASE_COLUMNS", "compute_point", "read_rows", "run_boundary", "parse_mach",
@@ -61,7 +62,7 @@ class BoundaryCase:
     section: TypicalSection
     grid: tuple = (129, 51)
     radius: float = 10.0
-    states: int = 73
+    states: int = DEFAULT_STATES
     shift: complex = 0.5 + 0.5j
     u_max: float | None = None
     u_points: int = 200
@@ -395,7 +396,7 @@ def dip(rows) -> tuple[float, float] | None:
 
 
 def flutter_boundary(airfoil, alpha: float, machs, section="isogai-a", grid=(129, 51), radius: float = 10.0,
-                     states: int = 73, shift=0.5 + 0.5j, u_max: float | None = None, path=None,
+                     states: int = DEFAULT_STATES, shift=DEFAULT_SHIFT, u_max: float | None = None, path=None,
                      scheduler: str | None = None, workers: int | None = None, progress=None,
                      max_iter: int | None = None) -> list[dict]:
     """Convenience wrapper of run_boundary: airfoil a name, file or Airfoil; section a preset name or TypicalSection;

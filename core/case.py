@@ -17,13 +17,12 @@ import numpy as np
 
 from .aeroelastic import (AeroelasticModel, FlutterPoint, RootLocus, aeroelastic_model, default_u_hi, rom_inputs,
                           root_locus)
+from .aero_rom import DEFAULT_SHIFT, DEFAULT_STATES  # one place for the ROM defaults
 from .typical_section import PRESETS, TypicalSection
 
 __all__ = ["Case", "run_case", "resolve_section", "STAGES", "DEFAULT_SHIFT", "DEFAULT_STATES", "DEFAULT_U_POINTS"]
 
 STAGES = ("grid", "steady", "linearise", "rom", "locus")
-DEFAULT_SHIFT = 0.5 + 0.5j
-DEFAULT_STATES = 73
 DEFAULT_U_POINTS = 200
 DEFAULT_U_LO = 0.5
 

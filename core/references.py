@@ -91,13 +91,16 @@ def shared_dir(path=None):
 
 
 def _possio_path(path=None):
-    """Resolve the Possio table: a file path, a shared folder (holding data/<file>), or the default shared folder."""
+    """Resolve the Possio table: a file path, a shared folder (holding data/<file>), $EIGENFOIL_SHARED, or the copy
+    shipped in core/data."""
     if path is not None:
         p = Path(path)
         if p.is_dir():
             p = p / "data" / POSSIO_FILE if (p / "data" / POSSIO_FILE).exists() else p / POSSIO_FILE
-    else:
+    elif os.environ.get("EIGENFOIL_SHARED"):
         p = shared_dir() / "data" / POSSIO_FILE
+    else:  # the copy shipped with the package (../shared/data/, unchanged)
+        p = Path(__file__).resolve().parent / "data" / POSSIO_FILE
     if not p.is_file():
         raise FileNotFoundError(f"Possio table not found: {p} (pass path= or set EIGENFOIL_SHARED)")
     return p

@@ -219,7 +219,9 @@ def test_cli_flutter_json_and_no_flutter():
     assert code == 0, err
     r = json.loads(out)
     assert {"reduced_velocity", "speed_index", "frequency_ratio", "omega_bar", "method", "states"} <= set(r)
-    assert r["method"] == "rom" and r["states"] == 73
+    from core.aero_rom import DEFAULT_STATES
+
+    assert r["method"] == "rom" and r["states"] == DEFAULT_STATES
     assert max(r["rom_error_near_flutter"]["relative_error"]) < 0.01  # the ROM is checked near the flutter frequency
     assert abs(r["reduced_velocity"] / THEODORSEN_U - 1) < 0.04
     assert len(r["u_bar"]) == len(r["branches"][0]["re"]) > 10
