@@ -33,11 +33,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.optimize import brentq, linear_sum_assignment
+from scipy.optimize import linear_sum_assignment
 
 from .aero_rom import rom_inputs as _aero_rom_inputs
-from .typical_section import (TypicalSection, VgResult, _vg_sampled, _z_to_vg, qhat_from_coefficients,
-                              transfer_pitch_axis, vg_eigenvalues)
+from .typical_section import (TypicalSection, VgResult, qhat_from_coefficients, transfer_pitch_axis,
+                              vg_flutter_refined)
 
 __all__ = ["AeroelasticModel", "RootLocus", "FlutterPoint", "aeroelastic_model", "root_locus", "find_flutter",
            "vg_from_direct", "vg_from_rom", "rom_inputs", "rom_accuracy", "CHECK_FACTORS", "qhat_direct", "qhat_rom", "no_flutter_message",
@@ -492,31 +492,7 @@ CHECK_FACTORS = (0.8, 1.0, 1.25)
 
 
 def _vg_refined(section, omegas, qfun, rtol=1e-7):
-    w = np.asarray(omegas, float).ravel()
-    coarse, i = _vg_sampled(section, w, qfun(w))
-    if not coarse.found:
-        return coarse
-    b = coarse.flutter_branch
-    wd = coarse.branch_omega_bar  # decreasing
-    w0, w1 = wd[i], wd[i + 1]
-    z0, z1 = coarse.branch_z[b, i], coarse.branch_z[b, i + 1]
-
-    def z_branch(x):
-        zz = vg_eigenvalues(section, [x], qfun(np.array([x])))[0]
-        pred = z0 + (x - w0) / (w1 - w0) * (z1 - z0)
-        return zz[np.argmin(abs(zz - pred))]
-
-    def g_of(x):
-        zb = z_branch(x)
-        return zb.imag / zb.real
-
-    if g_of(w0) * g_of(w1) > 0.0:
-        return coarse
-    w_star = brentq(g_of, w1, w0, xtol=rtol * w1 * 1e-3, rtol=rtol)
-    u_star, _, f_star = _z_to_vg(np.array([z_branch(w_star)]), w_star)
-    u_star, f_star = float(u_star[0]), float(f_star[0])
-    return VgResult(u_star, u_star / np.sqrt(section.mu), f_star, float(w_star), b, coarse.branch_omega_bar,
-                    coarse.branch_u_bar, coarse.branch_g, coarse.branch_frequency_ratio, coarse.branch_z)
+    return vg_flutter_refined(section, qfun, omegas, rtol)
 
 
 def vg_from_direct(ops, section: TypicalSection, omegas, refine: bool = True) -> VgResult:

@@ -286,7 +286,13 @@ def vg_flutter_fn(section, qhat_fn, omega_lo, omega_hi, n=200, rtol=1e-6):
     """
     if not 0.0 < omega_lo < omega_hi:
         raise ValueError("vg_flutter_fn: need 0 < omega_lo < omega_hi")
-    wb = np.geomspace(omega_lo, omega_hi, n)
+    return vg_flutter_refined(section, qhat_fn, np.geomspace(omega_lo, omega_hi, n), rtol)
+
+
+def vg_flutter_refined(section, qhat_fn, omega_bar, rtol=1e-6):
+    """vg_flutter on the samples ``omega_bar``, then the crossing frequency refined by Brent's method on
+    qhat_fn (see vg_flutter_fn). Returns a VgResult (branch arrays from the sampling)."""
+    wb = np.asarray(omega_bar, float).ravel()
     coarse, i = _vg_sampled(section, wb, qhat_fn(wb))
     if not coarse.found:
         return coarse
