@@ -368,13 +368,7 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
         _say(stdout, f"saved {path} ({_mb(path):.2f} MB; {time.perf_counter() - t_start:.1f} s, of which "
                      f"{clock.seconds:.2f} s logging and writing; flutter: "
                      f"{case.locus.message})")
-        if viewer is not None:
-            _say(stdout, f"serving {viewer.url} until Ctrl-C")
-            try:
-                viewer.wait()
-            except KeyboardInterrupt:
-                pass
-        return EXIT_OK
+        return _serve_until_interrupt(stdout, viewer)
     finally:
         if viewer is not None:
             viewer.stop()
@@ -509,13 +503,7 @@ def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_st
         _say(stdout, f"saved {path} ({_mb(path):.2f} MB; {time.perf_counter() - t_start:.1f} s, of which "
                      f"{clock.seconds:.2f} s logging and writing; {len(points)} Mach "
                      f"points, {n_fl} with flutter)")
-        if viewer is not None:
-            _say(stdout, f"serving {viewer.url} until Ctrl-C")
-            try:
-                viewer.wait()
-            except KeyboardInterrupt:
-                pass
-        return EXIT_OK
+        return _serve_until_interrupt(stdout, viewer)
     finally:
         if viewer is not None:
             viewer.stop()
@@ -566,3 +554,14 @@ def _view(viewer, path, stdout, stderr) -> int:
         return EXIT_OK
     finally:
         viewer.stop()
+
+
+def _serve_until_interrupt(stdout, viewer) -> int:
+    """After a saved recording: keep serving the live viewer (if any) until Ctrl-C; the caller stops it."""
+    if viewer is not None:
+        _say(stdout, f"serving {viewer.url} until Ctrl-C")
+        try:
+            viewer.wait()
+        except KeyboardInterrupt:
+            pass
+    return EXIT_OK
