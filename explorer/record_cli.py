@@ -249,12 +249,7 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
     viewer = None
     clock = R.Clock()
     try:
-        if args.serve:
-            try:
-                viewer = R.WebViewer(args.port, args.grpc_port).start()
-            except R.RecordingError as exc:
-                raise InputError(str(exc)) from None
-            _say(stdout, f"viewer: {viewer.url}")
+        viewer = _start_viewer(args, stdout)
         modes_planned = list(range(args.modes))
         bp = R.case_blueprint(modes=modes_planned)
         try:
@@ -419,12 +414,7 @@ def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_st
     viewer = None
     clock = R.Clock()
     try:
-        if args.serve:
-            try:
-                viewer = R.WebViewer(args.port, args.grpc_port).start()
-            except R.RecordingError as exc:
-                raise InputError(str(exc)) from None
-            _say(stdout, f"viewer: {viewer.url}")
+        viewer = _start_viewer(args, stdout)
         recording = R.Recording(out, grpc_url=viewer.grpc_url if viewer else None,
                                 blueprint=R.boundary_blueprint(mach_range=mach_range))
         try:
@@ -565,3 +555,17 @@ def _serve_until_interrupt(stdout, viewer) -> int:
         except KeyboardInterrupt:
             pass
     return EXIT_OK
+
+
+def _start_viewer(args, stdout):
+    """The live web viewer of ``--serve`` (None without it); a port problem is bad input."""
+    if not args.serve:
+        return None
+    from . import recording as R
+
+    try:
+        viewer = R.WebViewer(args.port, args.grpc_port).start()
+    except R.RecordingError as exc:
+        raise InputError(str(exc)) from None
+    _say(stdout, f"viewer: {viewer.url}")
+    return viewer
