@@ -193,15 +193,27 @@ class AeroROM:
                 for m, i in zip(motions, idx)}
 
 
+def check_shift(shift) -> complex:
+    """The complex shift as a complex number; ValueError if it is not finite."""
+    s = complex(shift)
+    if not np.isfinite(s):
+        raise ValueError("the shift must be a finite complex number")
+    return s
+
+
+def check_states(states, minimum: int = 1, why: str = "") -> int:
+    """The number of ROM states as an int; ValueError below ``minimum`` (``why`` says why that minimum)."""
+    k = int(states)
+    if k < minimum:
+        raise ValueError(f"states must be >= {minimum}{why}, got {k}")
+    return k
+
+
 def arnoldi(ops: LinearOperators, states: int = DEFAULT_STATES, shift=DEFAULT_SHIFT, callback=None) -> AeroROM:
     """Block Arnoldi-Ritz model (14)-(23) with ``states`` states about the complex ``shift``, from the six starting
     vectors (b0, b1, b2 of plunge and pitch)."""
-    states = int(states)
-    if states < 1:
-        raise ValueError(f"states must be >= 1, got {states}")
-    shift = complex(shift)
-    if not np.isfinite(shift):
-        raise ValueError("the shift must be a finite complex number")
+    states = check_states(states)
+    shift = check_shift(shift)
     t0 = time.perf_counter()
     b, T, T1, d = rom_inputs(ops)
     model = arnoldi_rom(pencil(ops), b, states, shift=shift, T=T, T1=T1, d=d, input_names=MOTIONS,
@@ -219,9 +231,7 @@ def eigen(ops: LinearOperators, region=DEFAULT_REGION, shift=None, corrections: 
     corrections = int(corrections)
     if corrections < 0:
         raise ValueError(f"corrections must be >= 0, got {corrections}")
-    s = None if shift is None else complex(shift)
-    if s is not None and not np.isfinite(s):
-        raise ValueError("the shift must be a finite complex number")
+    s = None if shift is None else check_shift(shift)
     t0 = time.perf_counter()
     P = pencil(ops)
     factor = None

@@ -24,8 +24,7 @@ import math
 import os
 import socket
 import time
-import traceback
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np

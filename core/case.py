@@ -17,7 +17,7 @@ import numpy as np
 
 from .aeroelastic import (AeroelasticModel, FlutterPoint, RootLocus, aeroelastic_model, default_u_hi, rom_inputs,
                           root_locus)
-from .aero_rom import DEFAULT_SHIFT, DEFAULT_STATES  # one place for the ROM defaults
+from .aero_rom import DEFAULT_SHIFT, DEFAULT_STATES, check_shift, check_states  # one place for ROM defaults
 from .typical_section import PRESETS, TypicalSection
 
 __all__ = ["Case", "run_case", "resolve_section", "STAGES", "DEFAULT_SHIFT", "DEFAULT_STATES", "DEFAULT_U_POINTS"]
@@ -85,12 +85,8 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
         raise ValueError("the root locus needs an undamped section (hysteretic damping: use the V-g method)")
     FlowCondition(mach, alpha)  # checks M and alpha
     ni, nj = _grid_shape(grid)
-    states = int(states)
-    if states < 6:
-        raise ValueError(f"states must be >= 6 (one Arnoldi block of plunge and pitch), got {states}")
-    shift = complex(shift)
-    if not np.isfinite(shift):
-        raise ValueError("shift must be finite")
+    states = check_states(states, 6, " (one Arnoldi block of plunge and pitch)")
+    shift = check_shift(shift)
     if u_bar is None:
         u = np.linspace(DEFAULT_U_LO, default_u_hi(sec), DEFAULT_U_POINTS)
     else:

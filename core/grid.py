@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from .geometry import Airfoil, AirfoilError, resample
+from .geometry import Airfoil, resample
 
 __all__ = ["OGrid", "make_ogrid", "parse_grid", "blending", "GridError"]
 

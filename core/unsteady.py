@@ -321,26 +321,23 @@ class LinearOperators:
         return self.T0 @ v + 1j * omega * (self.T1 @ v) + d0 + 1j * omega * d1
 
 
-def _element_matrices(fun, inputs, slot, up_inputs=None):
-    """d fun / d inputs[slot][:, a] for a = 0..3 by the complex step: (ne, 4 rows, 4 cols)."""
+def _element_matrices(fun, inputs, slot, other=None, perturb_up=False):
+    """Element matrices d fun / d (one input)[:, a], a = 0..3, by the complex step: (ne, 4 rows, 4 cols).
+
+    ``fun(inputs)`` or, for the upwinded K, ``fun(own, up)``: ``inputs`` is the tuple whose ``slot`` is perturbed
+    (the element's own values, or with ``perturb_up`` its upstream element's), ``other`` the tuple held fixed."""
+    fixed = None if other is None else tuple(np.asarray(x, complex) for x in other)
     cols = []
     for a in range(4):
         args = [np.asarray(x, complex) for x in inputs]
         args[slot] = args[slot].copy()
         args[slot][:, a] += 1j * _H
-        val = fun(tuple(args)) if up_inputs is None else fun(tuple(args), up_inputs)
+        args = tuple(args)
+        if fixed is None:
+            val = fun(args)
+        else:
+            val = fun(fixed, args) if perturb_up else fun(args, fixed)
         cols.append(val.imag / _H)
-    return np.stack(cols, axis=2)
-
-
-def _element_matrices_up(fun, own, up, slot):
-    cols = []
-    own_c = tuple(np.asarray(x, complex) for x in own)
-    for a in range(4):
-        args = [np.asarray(x, complex) for x in up]
-        args[slot] = args[slot].copy()
-        args[slot][:, a] += 1j * _H
-        cols.append(fun(own_c, tuple(args)).imag / _H)
     return np.stack(cols, axis=2)
 
 
@@ -380,9 +377,9 @@ def linearise(steady: SteadyFlow, axis: float = 0.25, blend_inner: float = 1.0, 
     # K: own and upstream values, of V (A0) and Vdot (A1)
     kfun = sys._k_elements
     for slot, which in ((0, 0), (1, 1)):
-        blk = _element_matrices(kfun, own, slot, tuple(np.asarray(x, complex) for x in up))
+        blk = _element_matrices(kfun, own, slot, up)
         triplets[which].append(_assemble(sys, blk, self_e, self_e))
-        blk = _element_matrices_up(kfun, own, up, slot)
+        blk = _element_matrices(kfun, up, slot, own, perturb_up=True)
         triplets[which].append(_assemble(sys, blk, self_e, sys.up))
     # M: own values of V (-> -A1) and Vdot (-> A2)
     mfun = sys._m_elements

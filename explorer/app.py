@@ -30,14 +30,13 @@ outside a slider's range, are refused before viser applies them (:meth:`Explorer
 from __future__ import annotations
 
 import asyncio
-import io
 import json
 import logging
 import math
 import struct
 import threading
 import time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any, Callable
 

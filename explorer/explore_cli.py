@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import math
 import signal
-import sys
 import threading
 from typing import TextIO
 

@@ -527,6 +527,8 @@ def cmd_view(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
 
 
 def _view(viewer, path, stdout, stderr) -> int:
+    from .recording import RecordingError
+
     try:
         try:
             viewer.start()

@@ -28,7 +28,7 @@ pytest.importorskip("trimesh")
 from core import aeroelastic as ae  # noqa: E402
 from core.eigenmodes import QuadraticPencil, blas_threads, count, eigenmodes  # noqa: E402
 from core.rom import arnoldi_rom, eigenmode_rom  # noqa: E402
-from explorer.app import (METHODS, Analysis, CaseSpec, Explorer, RomSpec, branch_state, listening_addresses,  # noqa: E402
+from explorer.app import (METHODS, Analysis, CaseSpec, Explorer, branch_state, listening_addresses,  # noqa: E402
                           u_bar_grid, vg_omegas)
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -252,7 +252,6 @@ def test_unsteady_solution_fields(subsonic):
     a = subsonic.flow.alpha
     # c_l of the first-harmonic Cp on the mean geometry plus the rotation of the faces (pitch about c/4)
     dxm, dym = ops.grid_motion["pitch"]
-    xw, yw = subsonic.grid.x[:, 0], subsonic.grid.y[:, 0]
     ddx, ddy = np.diff(dxm[:, 0]), np.diff(dym[:, 0])
     fx = -sol.cp * surf.dy - surf.cp * ddy
     fy = sol.cp * surf.dx + surf.cp * ddx
