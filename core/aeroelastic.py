@@ -209,7 +209,8 @@ class RootLocus:
     u_bar most sensitive to the structural stiffness (:func:`structural_participation`, the wind-off modes
     +-j omega_i/omega_alpha modified by the aerodynamics); flutter: FlutterPoint or None (then :attr:`message` says 'no flutter below u_bar = X');
     searched: (u_lo, u_hi); unstable_at_start: branches with Re > 0 already at the first u_bar (not crossings: a
-    spurious unstable pole of the reduced-order model, say), listed so that they are never silently ignored;
+    spurious unstable pole of the reduced-order model, say), listed so that they are never silently ignored (a later
+    crossing of such a branch, once it has become stable, is a crossing like any other);
     ignored: crossings not taken as flutter (dicts u_bar, branch, omega_bar, reason: negative frequency, above the
     model's omega_bar_max, or discontinuous).
     """
@@ -405,8 +406,10 @@ def root_locus(model: AeroelasticModel, u_bar, tol: float = 1e-4, structural_onl
     ev[0] = state[1]
     ev[1:], _ = _track(model, state, u[1:], watch, callback=callback)
     cand = np.arange(nstruct) if structural_only else np.arange(ev.shape[1])
+    # a branch already unstable at the first u_bar (a Ritz value far outside the model's range of validity, where
+    # lam_tau = (u_bar/2) lam puts the wind-off frequencies at omega_bar = 2 omega_i / u_bar) is listed, and its
+    # later crossings from Re < 0 to Re >= 0, after it has become stable, are crossings like any other
     unstable0 = tuple(int(b) for b in cand if ev[0, b].real >= 0.0)
-    cand = [b for b in cand if b not in unstable0]
     flutter, ignored = None, []
     for u_lin, i, b in _crossings(u, ev, cand):
         if flutter is not None and u[i] > flutter.reduced_velocity:

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .aero_rom import DEFAULT_SHIFT, DEFAULT_STATES
+from .aero_rom import DEFAULT_STATES
 from .typical_section import TypicalSection
 
 __all__ = ["BoundaryCase", "COLUMNS", "CASE_COLUMNS", "compute_point", "read_rows", "run_boundary", "parse_mach",
@@ -40,7 +40,7 @@ MAX_POINTS = 1000
 
 CASE_COLUMNS = ("airfoil", "alpha", "grid", "radius", "states", "shift", "structure", "u_max")
 RESULT_COLUMNS = ("mach", "status", "reduced_velocity", "speed_index", "frequency_ratio", "omega_bar", "branch",
-                  "structural_branch", "rom_error", "steady_cl", "max_local_mach", "newton_steps", "steady_seconds",
+                  "structural_branch", "rom_error", "rom_shift", "steady_cl", "max_local_mach", "newton_steps", "steady_seconds",
                   "linearise_seconds", "rom_seconds", "locus_seconds", "total_seconds", "worker", "message")
 COLUMNS = RESULT_COLUMNS + CASE_COLUMNS
 RETRY_STATUSES = ("error",)
@@ -62,7 +62,7 @@ class BoundaryCase:
     grid: tuple = (129, 51)
     radius: float = 10.0
     states: int = DEFAULT_STATES
-    shift: complex = 0.5 + 0.5j
+    shift: complex | str = "auto"  # a complex shift or "auto" (tuned to the flutter point: core.case)
     u_max: float | None = None
     u_points: int = 200
     max_iter: int | None = None
@@ -80,8 +80,15 @@ class BoundaryCase:
                      f"omega_ratio={_g(s.omega_ratio)}")
         return {"airfoil": self.airfoil.name, "alpha": _g(self.alpha), "grid": f"{self.grid[0]}x{self.grid[1]}",
                 "radius": _g(self.radius), "states": str(int(self.states)),
-                "shift": f"{_g(self.shift.real)},{_g(self.shift.imag)}", "structure": structure,
+                "shift": shift_text(self.shift), "structure": structure,
                 "u_max": _g(self.u_hi)}
+
+
+def shift_text(shift) -> str:
+    """A shift as written to the CSV: 'RE,IM', or 'auto'."""
+    if isinstance(shift, str):
+        return shift
+    return f"{_g(complex(shift).real)},{_g(complex(shift).imag)}"
 
 
 def _g(x) -> str:
@@ -129,6 +136,7 @@ def compute_point(case: BoundaryCase, mach: float) -> dict:
     row.update(steady_cl=_fmt(c.steady.cl), max_local_mach=_fmt(c.steady.max_mach),
                newton_steps=str(c.steady.iterations), steady_seconds=_fmt(t["steady"]),
                linearise_seconds=_fmt(t["linearise"]), rom_seconds=_fmt(t["rom"]), locus_seconds=_fmt(t["locus"]),
+               rom_shift=shift_text(c.rom.shift),
                total_seconds=_fmt(time.perf_counter() - t0))
     f = c.flutter
     if f is None:
@@ -395,7 +403,7 @@ def dip(rows) -> tuple[float, float] | None:
 
 
 def flutter_boundary(airfoil, alpha: float, machs, section="isogai-a", grid=(129, 51), radius: float = 10.0,
-                     states: int = DEFAULT_STATES, shift=DEFAULT_SHIFT, u_max: float | None = None, path=None,
+                     states: int = DEFAULT_STATES, shift="auto", u_max: float | None = None, path=None,
                      scheduler: str | None = None, workers: int | None = None, progress=None,
                      max_iter: int | None = None) -> list[dict]:
     """Convenience wrapper of run_boundary: airfoil a name, file or Airfoil; section a preset name or TypicalSection;
@@ -410,5 +418,5 @@ def flutter_boundary(airfoil, alpha: float, machs, section="isogai-a", grid=(129
         FlowCondition(float(mm), alpha)
     foil = airfoil if isinstance(airfoil, Airfoil) else load_airfoil(str(airfoil))
     case = BoundaryCase(foil, float(alpha), sec, tuple(int(v) for v in grid), float(radius), int(states),
-                        complex(shift), u_max, max_iter=max_iter)
+                        shift if shift == "auto" else complex(shift), u_max, max_iter=max_iter)
     return run_boundary(case, m, path, scheduler=scheduler, workers=workers, progress=progress)

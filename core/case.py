@@ -1,8 +1,15 @@
 """One aeroelastic case end to end: steady flow, linearised operators about the elastic axis, Arnoldi-Ritz
 reduced-order model, coupled typical section (27), root locus and flutter point.
 
-    case = run_case("naca64a010", 0.75, 1.0)           # Isogai case A, 129x51 grid, 73 states, s = 0.5 + 0.5j
-    case.flutter.speed_index, case.locus.eigenvalues, case.timings
+    case = run_case("naca64a010", 0.75, 1.0)           # Isogai case A, 129x51 grid, 121 states, shift "auto"
+    case.flutter.speed_index, case.locus.eigenvalues, case.timings, case.shifts
+
+The shift of the Arnoldi-Ritz model (its expansion point, equations (14)-(23)) sets where the model is accurate.
+``shift="auto"`` (the default) tunes it to the flutter point: a first model about DEFAULT_SHIFT finds the flutter
+frequency omega_f, the next about ``AUTO_SHIFT_REAL + j omega_f``, until omega_f moves by less than AUTO_SHIFT_TOL
+(at most AUTO_SHIFT_PASSES models; the steady flow and the operators are computed once). With no flutter in the
+first pass the first model stands. Measured on NACA 64A010, alpha = 1 deg, Isogai case A, 37 states: flutter u_bar
+-12.3 % / +15.5 % off the direct V-g at M = 0.75 / 0.8 about 0.5 + 0.5j, within 0.1 % about the tuned shift.
 
 ``progress(stage, fraction)`` (optional) is called as the case advances: stage one of STAGES, fraction in [0, 1]
 (each stage reports 0.0 when it starts and 1.0 when it ends, with intermediate values where the stage knows them:
@@ -25,6 +32,9 @@ __all__ = ["Case", "run_case", "resolve_section", "STAGES", "DEFAULT_SHIFT", "DE
 STAGES = ("grid", "steady", "linearise", "rom", "locus")
 DEFAULT_U_POINTS = 200
 DEFAULT_U_LO = 0.5
+AUTO_SHIFT_REAL = 0.1  # real part of the tuned shift (a small positive damping keeps the shifted pencil regular)
+AUTO_SHIFT_TOL = 0.02  # relative change of the flutter omega_bar that ends the tuning
+AUTO_SHIFT_PASSES = 4
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,6 +52,7 @@ class Case:
     locus: RootLocus = field(repr=False)
     flutter: FlutterPoint | None
     timings: dict
+    shifts: tuple = ()  # the shift of every model built (the last is the one of ``rom``)
 
 
 def resolve_section(section) -> TypicalSection:
@@ -66,10 +77,10 @@ def _grid_shape(grid):
 
 
 def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float = 10.0, section="isogai-a",
-             states: int = DEFAULT_STATES, shift=DEFAULT_SHIFT, u_bar=None, progress=None,
+             states: int = DEFAULT_STATES, shift="auto", u_bar=None, progress=None,
              structural_only: bool = False, steady_options: dict | None = None) -> Case:
     """Run the aeroelastic chain for an airfoil (name, file or core.geometry.Airfoil) at Mach ``mach`` and ``alpha``
-    degrees. section: preset name or TypicalSection; states: Arnoldi-Ritz model size; shift: its complex shift;
+    degrees. section: preset name or TypicalSection; states: Arnoldi-Ritz model size; shift: its complex shift or "auto" (see the module docstring);
     u_bar: reduced velocities of the root locus (default DEFAULT_U_POINTS points from 0.5 to 4 sqrt(mu)).
 
     Raises ValueError for bad input (before any heavy work) and core.steady.ConvergenceError when the steady flow
@@ -86,7 +97,8 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
     FlowCondition(mach, alpha)  # checks M and alpha
     ni, nj = _grid_shape(grid)
     states = check_states(states, 6, " (one Arnoldi block of plunge and pitch)")
-    shift = check_shift(shift)
+    auto = isinstance(shift, str) and shift == "auto"
+    shift = DEFAULT_SHIFT if auto else check_shift(shift)
     if u_bar is None:
         u = np.linspace(DEFAULT_U_LO, default_u_hi(sec), DEFAULT_U_POINTS)
     else:
@@ -111,16 +123,37 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
     axis = sec.elastic_axis
     ops = stage("linearise", lambda: linearise(flow, axis))
     b, d = rom_inputs(ops)
-    rom = stage("rom", lambda: arnoldi_rom((ops.A0, ops.A1, ops.A2), b, states, shift=shift, T=ops.T0, T1=ops.T1,
-                                           d=d, input_names=("plunge", "pitch"), output_names=("cl", "cm"),
-                                           callback=lambda f, k: report("rom", f / k)))
 
-    def locus():
+    def build(sh):
+        return arnoldi_rom((ops.A0, ops.A1, ops.A2), b, states, shift=sh, T=ops.T0, T1=ops.T1, d=d,
+                           input_names=("plunge", "pitch"), output_names=("cl", "cm"),
+                           callback=lambda f, k: report("rom", f / k))
+
+    def locus(rom):
         model = aeroelastic_model(rom, sec, axis)
         return model, root_locus(model, u, structural_only=structural_only,
                                  callback=lambda i, n: report("locus", 0.95 * i / n))
 
-    model, loc = stage("locus", locus)
+    shifts = [shift]
+    rom = stage("rom", lambda: build(shift))
+    model, loc = stage("locus", lambda: locus(rom))
+    while auto and loc.flutter is not None and len(shifts) < AUTO_SHIFT_PASSES:
+        w_f = loc.flutter.omega_bar
+        new = complex(AUTO_SHIFT_REAL, w_f)
+        if abs(new - shifts[-1]) <= AUTO_SHIFT_TOL * max(w_f, 1e-3):
+            break
+        t0 = time.perf_counter()
+        rom_n = build(new)
+        t1 = time.perf_counter()
+        model_n, loc_n = locus(rom_n)
+        timings["rom"] += t1 - t0
+        timings["locus"] += time.perf_counter() - t1
+        if loc_n.flutter is None:  # keep the model that found flutter
+            break
+        shifts.append(new)
+        rom, model, loc = rom_n, model_n, loc_n
+        if abs(loc.flutter.omega_bar - w_f) <= AUTO_SHIFT_TOL * w_f:
+            break
     timings["total"] = time.perf_counter() - t_all
     return Case(getattr(foil, "name", str(airfoil)), float(mach), float(alpha), sec, flow, ops, rom, model, loc,
-                loc.flutter, timings)
+                loc.flutter, timings, tuple(complex(x) for x in shifts))

@@ -116,10 +116,13 @@ def _structure_arguments(p) -> None:
 
 
 def _rom_arguments(p) -> None:
+    from core.case import DEFAULT_STATES
+
     p.add_argument("--states", type=int, default=None, metavar="K",
-                   help="Arnoldi-Ritz model size (default 73)")
-    p.add_argument("--shift", default=None, metavar="RE,IM",
-                   help="complex shift of the Arnoldi-Ritz model (default 0.5,0.5; '--shift=-0.2,1' if RE < 0)")
+                   help=f"Arnoldi-Ritz model size (default {DEFAULT_STATES})")
+    p.add_argument("--shift", default=None, metavar="RE,IM|auto",
+                   help="complex shift of the Arnoldi-Ritz model (default auto: tuned to the flutter frequency, "
+                        "0.1 + j omega_f, starting from 0.5,0.5; '--shift=-0.2,1' if RE < 0)")
     p.add_argument("--u-max", type=float, default=None, metavar="U",
                    help="search for flutter up to u_bar = U (default 4 sqrt(mu))")
 
@@ -154,7 +157,7 @@ def _section(args):
 
 
 def _rom_options(args, section):
-    from core.case import DEFAULT_SHIFT, DEFAULT_STATES
+    from core.case import DEFAULT_STATES
     from explorer import rom_cli
 
     cli = _cli()
@@ -164,7 +167,7 @@ def _rom_options(args, section):
     states = DEFAULT_STATES if args.states is None else args.states
     if not 6 <= states <= rom_cli.MAX_STATES:
         raise cli.InputError(f"argument --states: must be between 6 and {rom_cli.MAX_STATES}, got {states}")
-    shift = DEFAULT_SHIFT if args.shift is None else rom_cli.parse_shift(args.shift)
+    shift = "auto" if args.shift in (None, "auto") else rom_cli.parse_shift(args.shift)
     u_max = args.u_max
     if u_max is not None:
         cli._finite("--u-max", u_max)
@@ -253,7 +256,8 @@ def _flutter_rom(cli, case, section, states, shift, u_max, with_locus, progress)
         raise cli.NoConvergence(f"Newton's method did not converge for {case.describe()}: "
                                 f"{cli._one_line(exc)}") from None
     loc, f = c.locus, c.flutter
-    out = {"method": "rom", "states": c.rom.n_states, "shift": [shift.real, shift.imag],
+    out = {"method": "rom", "states": c.rom.n_states, "shift": [c.rom.shift.real, c.rom.shift.imag],
+           "shift_mode": "auto" if shift == "auto" else "fixed", "shifts": [[s.real, s.imag] for s in c.shifts],
            **_case_json(case, c.steady, section),
            "flutter": f is not None, "message": loc.message, "u_max": loc.searched[1],
            "reduced_velocity": None, "speed_index": None, "frequency_ratio": None, "omega_bar": None,
@@ -314,6 +318,7 @@ def format_flutter(r: dict) -> str:
     s = r["structure"]
     ni, nj = r["grid"]
     how = (f"Arnoldi-Ritz root locus, {r['states']} states, shift {r['shift'][0]:g}{r['shift'][1]:+g}j"
+           + (" (tuned to the flutter frequency)" if r.get("shift_mode") == "auto" and len(r["shifts"]) > 1 else "")
            if r["method"] == "rom" else f"V-g from the direct response ({len(r['omega'])} frequencies, refined)")
     lines = [
         f"airfoil    {r['airfoil']}  M = {r['mach']:g}, alpha = {r['alpha']:g} deg, {ni}x{nj} grid, steady c_l "

@@ -404,7 +404,7 @@ def cmd_record_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO
 def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_start) -> int:
     import numpy as np
 
-    from core.case import run_case
+    from core.case import DEFAULT_SHIFT, run_case
     from core.eigenmodes import QuadraticPencil, blas_threads, eigenmodes
     from core.steady import ConvergenceError
 
@@ -429,7 +429,7 @@ def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_st
             "Mach numbers": ", ".join(f"{m:g}" for m in machs),
             "grid": f"{ni}x{nj}, outer radius {bcase.radius:g} chords",
             "structure": _structure_text(args, bcase.section),
-            "Arnoldi-Ritz ROM": f"{bcase.states} states, shift {bcase.shift:.4g}",
+            "Arnoldi-Ritz ROM": f"{bcase.states} states, shift {bcase.shift if bcase.shift == 'auto' else f'{bcase.shift:.4g}'}",
             "root locus": f"{u_bar.size} u_bar from {u_bar[0]:g} to {u_bar[-1]:g}",
             "eigenvalues": "Ritz values only" if region is None else f"{region.describe()} and Ritz values",
         }
@@ -484,7 +484,8 @@ def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_st
             timings["total"] = time.perf_counter() - t_start
             clock(R.log_info, rec, R.info_markdown(title, params, timings, BOUNDARY_NOTES))
             spec_pts = (R._region_outline(region) if region is not None and R._region_outline(region) is not None
-                        else R._plane(bcase.shift + 1.2 * np.exp(2j * np.pi * np.arange(8) / 8)))
+                        else R._plane((DEFAULT_SHIFT if bcase.shift == "auto" else bcase.shift)
+                                      + 1.2 * np.exp(2j * np.pi * np.arange(8) / 8)))
             rf.send_blueprint(R.boundary_blueprint(
                 mach_range=mach_range, spectrum_bounds=R.bounds_of(spec_pts),
                 locus_bounds=R.bounds_of(np.concatenate(locus_pts)) if locus_pts else None))

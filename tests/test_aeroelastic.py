@@ -81,6 +81,23 @@ def test_root_locus_agrees_with_vg_of_the_same_model_and_of_the_direct_response(
     assert u_locus == pytest.approx(vd.reduced_velocity, rel=5e-3)
 
 
+@pytest.mark.parametrize("mach", [0.75, 0.8])
+def test_isogai_37_and_181_states_agree_with_the_direct_vg(mach):
+    """Issue 5: NACA 64A010, alpha = 1 deg, Isogai case A, 129x51: the root loci of the Arnoldi-Ritz models with 37
+    and 181 states (shift tuned to the flutter frequency, core.case) and V-g from the direct response (a second
+    method on the full-order aerodynamics) give the same flutter u_bar within 0.5%. Measured: 37 states +0.14% /
+    +0.09%, 181 states 0.000% (M = 0.75 / 0.8); about the paper's fixed shift 0.5 + 0.5j the 37-state model is
+    -12% / +15% off."""
+    c37 = run_case("naca64a010", mach, 1.0, states=37)
+    c181 = run_case("naca64a010", mach, 1.0, states=181)
+    vd = vg_from_direct(c181.ops, c181.section, np.linspace(0.05, 1.0, 20))
+    assert vd.found and c37.flutter is not None and c181.flutter is not None
+    assert len(c37.shifts) >= 2  # the shift was tuned
+    for c in (c37, c181):
+        assert c.flutter.reduced_velocity == pytest.approx(vd.reduced_velocity, rel=5e-3), c.rom.n_states
+        assert c.flutter.omega_bar == pytest.approx(vd.omega_bar, rel=5e-3)
+
+
 def test_flutter_mode_solves_the_harmonic_equations(theodorsen_case):
     """At the flutter point the eigenvector [h/c, alpha] satisfies (31) with g = 0:
     [-Omega^2 M_s + K_s - Omega^2 (2/(pi mu omega_bar^2)) Qhat(omega_bar)] x = 0."""
