@@ -275,7 +275,7 @@ def make_system(steady: SteadyFlow, wake_length: float = 1000.0, wake_growth: fl
     g = disc.grid
     jloc = g.elements % g.nj
     st = steady.state
-    wk = wake_sheet(g, steady.mach, wake_length, wake_growth)
+    wk = wake_sheet(g, steady.mach, wake_length, wake_growth, alpha=steady.flow.alpha)
     tau = np.concatenate([_wake_convection_times(steady), wk.segment_lengths[g.nj - 1 :]])
     return UnsteadySystem(
         steady=steady, n=disc.n, nj=g.nj, jloc=jloc, up=st.up, ff=far_field(g, steady.mach, steady.flow.alpha),
@@ -399,9 +399,12 @@ def linearise(steady: SteadyFlow, axis: float = 0.25, blend_inner: float = 1.0, 
         triplets[which].append((np.repeat(rows_e[:, :, None], 2, axis=2).ravel(),
                                 np.repeat(rows_e[:, None, :], 2, axis=1).ravel(), mass.ravel()))
         triplets[which].append((rows_e.ravel(), np.full(e.size, go), np.einsum("kab,kb->ka", mass, ff.sign[e]).ravel()))
-        c0 = -np.einsum("kab,kb->ka", mass, ff.h[e]) - (ff.flux_h if which == 0 else 0.0)
+        # Phi_far's own terms: its flux (A0) and, in A1, the absorbing term on -Phi_far plus the density
+        # perturbation -M^2 n_xs dPhi_far/dt of its mass flux (massx)
+        mfar = mass if which == 0 else mass - ff.massx
+        c0 = -np.einsum("kab,kb->ka", mfar, ff.h[e]) - (ff.flux_h if which == 0 else 0.0)
         triplets[which].append((rows_e.ravel(), np.full(e.size, n), c0.ravel()))
-        cw = -np.einsum("kab,kbm->kam", mass, wk.W[e]) - (wk.flux if which == 0 else 0.0)
+        cw = -np.einsum("kab,kbm->kam", mfar, wk.W[e]) - (wk.flux if which == 0 else 0.0)
         triplets[which].append((np.repeat(rows_e.ravel(), wk.m), np.tile(wake_cols, e.size), cw.ravel()))
 
     # Kutta row: complex step on the two trailing-edge elements' values
