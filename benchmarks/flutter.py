@@ -51,12 +51,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from core.aeroelastic import (aeroelastic_model, default_u_hi, qhat_direct, qhat_rom, rom_inputs,  # noqa: E402
-                              root_locus, vg_from_direct, vg_from_rom)
+from core.aeroelastic import default_u_hi, qhat_direct, qhat_rom, vg_from_direct, vg_from_rom  # noqa: E402
+from core.case import flutter_rom  # noqa: E402
 from core.eigenmodes import blas_threads  # noqa: E402
 from core.geometry import load_airfoil  # noqa: E402
 from core.grid import make_ogrid, parse_grid  # noqa: E402
-from core.rom import arnoldi_rom  # noqa: E402
 from core.steady import solve_steady  # noqa: E402
 from core.typical_section import PRESETS  # noqa: E402
 from core.unsteady import linearise  # noqa: E402
@@ -74,14 +73,10 @@ def operators(foil, mach, alpha, grid, section):
     return flow, ops, t1 - t0, time.perf_counter() - t1
 
 
-def rom_flutter(ops, section, k, shift=SHIFT, n_u=200):
-    b, d = rom_inputs(ops)
-    t0 = time.perf_counter()
-    rom = arnoldi_rom((ops.A0, ops.A1, ops.A2), b, k, shift=shift, T=ops.T0, T1=ops.T1, d=d)
-    t1 = time.perf_counter()
-    model = aeroelastic_model(rom, section, ops.axis)
-    loc = root_locus(model, np.linspace(0.5, default_u_hi(section), n_u))
-    return rom, loc, t1 - t0, time.perf_counter() - t1
+def rom_flutter(ops, section, k, shift="auto", n_u=200):
+    """(rom, locus, rom seconds, locus seconds, shifts) of core.case.flutter_rom (shift a number or "auto")."""
+    rom, _, loc, shifts, t = flutter_rom(ops, section, k, shift, np.linspace(0.5, default_u_hi(section), n_u))
+    return rom, loc, t["rom"], t["locus"], shifts
 
 
 def agreement(args):
@@ -106,8 +101,9 @@ def agreement(args):
                "rom": []}
         print(f"  {'K':>4} {'shift':>9} {'u_bar ROM':>10} {'dev %':>8} {'w/w_a':>7} {'V-g ROM':>10} "
               f"{'|Qhat err| near w_f':>20} {'rom s':>6} {'locus s':>7}  branch")
-        for k, shift in [(k, SHIFT) for k in args.states] + [(37, 0.1 + 0.3j), (73, 0.1 + 0.3j)]:
-            rom, loc, tr, tlc = rom_flutter(ops, sec, k, shift)
+        for k, shift in [(k, s) for k in args.states for s in (SHIFT, "auto")]:
+            rom, loc, tr, tlc, shifts = rom_flutter(ops, sec, k, shift)
+            shift = shifts[-1]
             f = loc.flutter
             vr = vg_from_rom(rom, sec, VG_OMEGA, ops.axis)
             Qr = qhat_rom(rom, sec, ww, ops.axis)
@@ -116,7 +112,8 @@ def agreement(args):
             print(f"  {rom.n_states:4d} {shift.real:4.2f}{shift.imag:+4.2f}j {u:10.5f} {100 * (u / ref - 1):+8.3f} "
                   f"{(f.frequency_ratio if f else float('nan')):7.4f} {vr.reduced_velocity:10.5f} {err:20.2e} "
                   f"{tr:6.2f} {tlc:7.2f}  {f.branch if f else '-'}{'' if not f else (' s' if f.structural else ' a')}")
-            row["rom"].append({"states": rom.n_states, "shift": [shift.real, shift.imag], "u_bar": u,
+            row["rom"].append({"states": rom.n_states, "shift": [shift.real, shift.imag],
+                               "tuned": len(shifts) > 1, "u_bar": u,
                                "deviation_percent": 100 * (u / ref - 1), "speed_index": f.speed_index if f else None,
                                "frequency_ratio": f.frequency_ratio if f else None, "vg_rom_u_bar": vr.reduced_velocity,
                                "qhat_error_near_flutter": err, "rom_seconds": tr, "locus_seconds": tlc,
@@ -169,7 +166,7 @@ def references(args):
         print(f"\n{foil} M = {mach} {name} {grid[0]}x{grid[1]}: V-g direct u_bar {vg.reduced_velocity:.5f}, speed index "
               f"{vg.speed_index:.5f}, omega/omega_alpha {vg.frequency_ratio:.4f}")
         for k in args.states:
-            rom, loc, tr, tlc = rom_flutter(ops, sec, k)
+            rom, loc, tr, tlc, _ = rom_flutter(ops, sec, k)
             f = loc.flutter
             val = getattr(f, "reduced_velocity" if ref[0] == "u_bar" else "speed_index") if f else float("nan")
             print(f"  ROM {k:3d}: u_bar {f.reduced_velocity if f else float('nan'):.5f} speed index "

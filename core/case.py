@@ -27,7 +27,7 @@ from .aeroelastic import (AeroelasticModel, FlutterPoint, RootLocus, aeroelastic
 from .aero_rom import DEFAULT_SHIFT, DEFAULT_STATES, check_shift, check_states  # one place for ROM defaults
 from .typical_section import PRESETS, TypicalSection
 
-__all__ = ["Case", "run_case", "resolve_section", "STAGES", "DEFAULT_SHIFT", "DEFAULT_STATES", "DEFAULT_U_POINTS"]
+__all__ = ["Case", "run_case", "flutter_rom", "resolve_section", "STAGES", "DEFAULT_SHIFT", "DEFAULT_STATES", "DEFAULT_U_POINTS"]
 
 STAGES = ("grid", "steady", "linearise", "rom", "locus")
 DEFAULT_U_POINTS = 200
@@ -87,7 +87,6 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
     does not converge."""
     from .geometry import Airfoil, load_airfoil
     from .grid import make_ogrid
-    from .rom import arnoldi_rom
     from .steady import FlowCondition, solve_steady
     from .unsteady import linearise
 
@@ -122,38 +121,57 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
     flow = stage("steady", lambda: solve_steady(g, mach, alpha, **(steady_options or {})))
     axis = sec.elastic_axis
     ops = stage("linearise", lambda: linearise(flow, axis))
+    rom, model, loc, shifts, t_rom = flutter_rom(ops, sec, states, "auto" if auto else shift, u, structural_only,
+                                                 report)
+    timings.update(t_rom)
+    timings["total"] = time.perf_counter() - t_all
+    return Case(getattr(foil, "name", str(airfoil)), float(mach), float(alpha), sec, flow, ops, rom, model, loc,
+                loc.flutter, timings, shifts)
+
+
+def flutter_rom(ops, section: TypicalSection, states: int, shift, u_bar, structural_only: bool = False,
+                progress=None):
+    """Arnoldi-Ritz model of ``ops`` (pitch about the elastic axis), coupled section and root locus on ``u_bar``;
+    ``shift`` a complex number or "auto" (tuned to the flutter point, module docstring). Returns
+    (rom, model, locus, shifts, timings) with timings 'rom' and 'locus' (seconds, summed over the tuning passes)."""
+    from .rom import arnoldi_rom
+
+    report = progress if progress is not None else (lambda stage, fraction: None)
+    auto = isinstance(shift, str) and shift == "auto"
+    shift = DEFAULT_SHIFT if auto else check_shift(shift)
     b, d = rom_inputs(ops)
+    axis = section.elastic_axis
+    timings = {"rom": 0.0, "locus": 0.0}
 
     def build(sh):
-        return arnoldi_rom((ops.A0, ops.A1, ops.A2), b, states, shift=sh, T=ops.T0, T1=ops.T1, d=d,
-                           input_names=("plunge", "pitch"), output_names=("cl", "cm"),
-                           callback=lambda f, k: report("rom", f / k))
-
-    def locus(rom):
-        model = aeroelastic_model(rom, sec, axis)
-        return model, root_locus(model, u, structural_only=structural_only,
-                                 callback=lambda i, n: report("locus", 0.95 * i / n))
+        report("rom", 0.0)
+        t0 = time.perf_counter()
+        rom = arnoldi_rom((ops.A0, ops.A1, ops.A2), b, states, shift=sh, T=ops.T0, T1=ops.T1, d=d,
+                          input_names=("plunge", "pitch"), output_names=("cl", "cm"),
+                          callback=lambda f, k: report("rom", f / k))
+        timings["rom"] += time.perf_counter() - t0
+        report("rom", 1.0)
+        report("locus", 0.0)
+        t0 = time.perf_counter()
+        model = aeroelastic_model(rom, section, axis)
+        loc = root_locus(model, u_bar, structural_only=structural_only,
+                         callback=lambda i, n: report("locus", 0.95 * i / n))
+        timings["locus"] += time.perf_counter() - t0
+        report("locus", 1.0)
+        return rom, model, loc
 
     shifts = [shift]
-    rom = stage("rom", lambda: build(shift))
-    model, loc = stage("locus", lambda: locus(rom))
+    rom, model, loc = build(shift)
     while auto and loc.flutter is not None and len(shifts) < AUTO_SHIFT_PASSES:
         w_f = loc.flutter.omega_bar
         new = complex(AUTO_SHIFT_REAL, w_f)
         if abs(new - shifts[-1]) <= AUTO_SHIFT_TOL * max(w_f, 1e-3):
             break
-        t0 = time.perf_counter()
-        rom_n = build(new)
-        t1 = time.perf_counter()
-        model_n, loc_n = locus(rom_n)
-        timings["rom"] += t1 - t0
-        timings["locus"] += time.perf_counter() - t1
+        rom_n, model_n, loc_n = build(new)
         if loc_n.flutter is None:  # keep the model that found flutter
             break
         shifts.append(new)
         rom, model, loc = rom_n, model_n, loc_n
         if abs(loc.flutter.omega_bar - w_f) <= AUTO_SHIFT_TOL * w_f:
             break
-    timings["total"] = time.perf_counter() - t_all
-    return Case(getattr(foil, "name", str(airfoil)), float(mach), float(alpha), sec, flow, ops, rom, model, loc,
-                loc.flutter, timings, tuple(complex(x) for x in shifts))
+    return rom, model, loc, tuple(complex(x) for x in shifts), timings

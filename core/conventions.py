@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 GAMMA = 1.4
-NU0 = 0.04  # upwinding switch constants, equation (4) of the paper
-NU1 = 20.0
+NU0 = 0.1  # upwinding switch constants, equation (4) of the paper (0.04 left NACA 0012 M 0.8 alpha 0.75 and
+NU1 = 20.0  # M 0.85 alpha 1 without a converged solution; 0.1 moves the M 0.75 alpha 2 c_l by -1.6 %)
 MAX_LOCAL_MACH = 2.0  # a steady solution beyond this local Mach number is reported as unphysical
 T_MIN = 1e-3  # lower clip of 1 + (gamma-1)/2 M^2 (1 - q^2) during Newton iterates (vacuum guard)
 
