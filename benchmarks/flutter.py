@@ -5,7 +5,8 @@
     OPENBLAS_NUM_THREADS=1 /work/venv/bin/python benchmarks/flutter.py references
 
 agreement: NACA 64A010, alpha = 1 deg, Isogai case A at M = 0.75 and 0.8: flutter u_bar of the Arnoldi-Ritz root
-    locus with K states (37, 73, 181 and a few between) about s = 0.5 + 0.5j against V-g from the direct response
+    locus with K states (37, 73, 181 and a few between) about s = 0.5 + 0.5j and about the tuned shift
+    (core.case.flutter_rom, shift "auto") against V-g from the direct response
     (refined by Brent's method with direct solves), and the relative error of the ROM's Qhat near the flutter
     frequency (0.5 to 1.5 omega_bar_f). Prints a table and writes recordings/flutter_agreement.json.
 boundary: the 15-point boundaries (M = 0.5:0.85:0.025) of NACA 64A010 (alpha = 1 deg) and NACA 0012 (alpha = 0),
@@ -14,29 +15,32 @@ boundary: the 15-point boundaries (M = 0.5:0.85:0.025) of NACA 64A010 (alpha = 1
 references: the Theodorsen check section with NACA 0006 at M = 0.1 (u_bar 2.184, omega/omega_alpha 0.649, V-g with
     Theodorsen) and NACA 0004 at M = 0.5 with Isogai A (flat-plate Possio speed index 2.083), on 129x51.
 
-Measured 2026-12-13 on the shared 2-core machine (129x51, s = 0.5 + 0.5j; results/ holds the CSVs and the JSON):
+Measured 2026-12-13 (session 3: mass-flux far field, nu0 = 0.1) on the shared 2-core machine, 129x51; results/
+holds the CSVs and the JSON:
 
-* agreement, flutter u_bar (deviation from V-g direct):
-      M = 0.75: V-g direct 8.74441 (speed index 1.12890, omega/omega_alpha 1.14268, omega_bar 0.26135);
-                K = 37 7.66911 (-12.3 %), 49 (a spurious crossing at 2.00), 73 8.79058 (+0.53 %), 97 +0.30 %,
-                121 +0.003 %, 181 8.74441 (0.000 %)
-      M = 0.80: V-g direct 3.44570 (0.44484, 0.77761, 0.45135);
-                K = 37 3.97897 (+15.5 %), 49 +20.5 %, 73 +0.20 %, 97 +0.93 %, 121 +0.06 %, 181 3.44570 (-0.000 %)
-  The 37-state model is 10-50 % wrong in Qhat near the flutter frequency (the paper's 37 states do not suffice for
-  these operators); 121 states are within 0.1 %, 181 exact to 5 digits. K = 37 about s = 0.1 + 0.3j: -0.06 %, +1.1 %.
-* boundaries, 181 states, speed index: NACA 64A010 alpha 1: 1.926 (M 0.5) ... 1.048 (0.7), 1.129 (0.75),
-  0.596 (0.775), 0.445 (0.8), 0.365 (0.8125), 0.215 (0.825), 0.231 (0.8375), 0.252 (0.85): the dip bottoms out at
-  M = 0.825 (steady c_l 0.85 there: a strong-shock full-potential solution). NACA 0012 alpha 0: 1.782 (0.5) ...
-  0.489 (0.8), 0.397 (0.825), 0.320 (0.85), then 2.013 at 0.875 (the other mode flutters), no steady convergence
-  at 0.9: the bottom lies at M ~ 0.85. ROM check (rom_error) <= 1.1 %.
-  Wall time of a 15-point boundary, 2 local workers, 73 states, on a quiet machine (load ~3 with the 2 workers):
-  102 s (64A010; per point mean (max): steady 5.6 (26.3) s, operators 2.0 (3.2) s, ROM 1.5 (2.0) s, root locus
-  2.2 (3.0) s, total with the ROM check against 3 direct solves 12.6 (34.9) s) and 73 s (0012: 2.9, 1.7, 1.3, 1.9,
-  8.7 s). Under load ~9 (others' jobs): 208 s and 174 s; 181 states: 504 s and 334 s (locus 32 s per point).
-* references: NACA 0006 M = 0.1, Theodorsen section: u_bar 2.1605 (V-g direct and K = 181), -1.08 % from 2.184,
-  omega/omega_alpha 0.6534 (+0.7 %); K = 73: 2.16095. NACA 0004 M = 0.5, Isogai A: speed index 1.9772 (-5.1 % from
-  the flat plate 2.083); thickness series 0002 2.0199, 0004 1.9772, 0008 1.8892, 0012 1.7823 extrapolates to
-  2.055-2.071 at zero thickness (-0.6 to -1.3 %).
+* agreement, flutter u_bar (deviation from V-g direct), fixed shift 0.5 + 0.5j / tuned shift ("auto"):
+      M = 0.75: V-g direct 8.07170 (speed index 1.04205, omega/omega_alpha 1.09737, omega_bar 0.27191);
+                K = 37 +0.362 % / +0.020 %, 49 +4.30 % / +0.003 %, 73 -0.209 % / 0.000 %, 97 +0.50 % / 0.000 %,
+                121 +0.078 % / 0.000 %, 181 0.000 % / 0.000 %
+      M = 0.80: V-g direct 4.32413 (0.55824, 0.82717, 0.38258);
+                K = 37 -8.66 % / +0.049 %, 49 -5.19 % / +0.001 %, 73 -0.071 % / 0.000 %, 97 +0.41 % / 0.000 %,
+                121 -0.019 % / 0.000 %, 181 0.000 % / 0.000 %
+  The tuned shift (0.1 + j omega_f) puts the expansion point at the flutter frequency: |Qhat| there within 2e-2
+  (37 states) to 5e-12 (181).
+* boundaries, 73 states, tuned shift, speed index: NACA 64A010 alpha 1: 1.912 (M 0.5) ... 1.143 (0.7), 1.042
+  (0.75), 0.804 (0.775), 0.558 (0.8), then 2.11 at 0.825 and 2.08 at 0.85 (another mode, omega/omega_alpha 4.5
+  and 1.9). Refined (M = 0.805:0.82:0.005): 0.491, 0.452, 0.348 (0.815), 0.371 (0.82): the steady flow jumps to the
+  strong-shock branch between 0.81 and 0.815 (c_l 0.45 -> 0.82), and the dip bottoms out at M = 0.815, speed index
+  0.348, before the bending-torsion flutter disappears at 0.825. NACA 0012 alpha 0: 1.781 (0.5) ... 0.482 (0.8),
+  0.401 (0.825), 0.328 (0.85), refined 0.288 (0.86), 0.283 (0.87), no steady solution at 0.88 (local Mach > 2):
+  the dip bottoms out at M ~ 0.87, speed index 0.283. ROM check (rom_error, 3 direct solves near omega_f) <= 3.5e-5.
+  Wall time of a 15-point boundary, 2 local workers, 73 states: 75.7 s (64A010; per point mean (max): steady 2.80
+  (12.6) s, operators 1.13 (1.65) s, ROM 1.94 (2.94) s (two or three models: the shift tuning), root locus 2.69
+  (3.67) s, total with the ROM check 9.4 (19.1) s) and 64.4 s (0012: 1.78, 1.13, 1.67, 2.48, 7.7 s).
+* references: NACA 0006 M = 0.1, Theodorsen section: u_bar 2.16052 (V-g direct and K = 37, 73, 181), -1.08 % from
+  2.184, omega/omega_alpha 0.6534 (+0.7 %). NACA 0004 M = 0.5, Isogai A: speed index 1.97645 (-5.1 % from the flat
+  plate 2.083; the session-2 thickness series 0002 2.020, 0004 1.977, 0008 1.889, 0012 1.782 extrapolated to
+  2.055-2.071 at zero thickness).
 """
 from __future__ import annotations
 
