@@ -579,7 +579,8 @@ def spectrum_from_vectors(pencil, eigenvalues, right, left=None, *, sigma=0.0, r
     biorth = float("nan")
     if left is not None:
         Psi = np.asarray(left, dtype=complex).reshape(pencil.n, -1)
-        Psi = Psi / np.linalg.norm(Psi, axis=0)
+        with np.errstate(invalid="ignore", divide="ignore"):  # a missing left vector (zero column) stays NaN
+            Psi = Psi / np.linalg.norm(Psi, axis=0)
         L = pencil.transposed().apply(lam, Psi)
         lres_abs = np.linalg.norm(L, axis=0)
         lres = lres_abs / pencil.pencil_norm(lam)
@@ -588,8 +589,9 @@ def spectrum_from_vectors(pencil, eigenvalues, right, left=None, *, sigma=0.0, r
         P1 = Psi.T @ (pencil.A1 @ X)
         M = (lam[:, None] + lam[None, :]) * P2 - P1
         d = np.diag(M).copy()
-        Psi = Psi / d
-        M = M / d[:, None]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            Psi = Psi / d
+            M = M / d[:, None]
         for g in (_clusters(lam, cluster_tol) if np.all(np.isfinite(M)) else []):
             blk = M[np.ix_(g, g)]
             Psi[:, g] = Psi[:, g] @ np.linalg.inv(blk).T

@@ -166,16 +166,21 @@ def warnings_to(stderr):
     from core.aero_rom import ROMWarning
 
     cli = _cli()
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", ROMWarning)
-        try:
-            yield
-        finally:
-            for w in caught:
-                if issubclass(w.category, ROMWarning):
-                    stderr.write(f"{cli.PROG}: warning: {cli._one_line(w.message)}\n")
-                else:
-                    warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    caught = []
+    try:
+        with warnings.catch_warnings(record=True) as recorded:
+            warnings.simplefilter("always", ROMWarning)
+            try:
+                yield
+            finally:
+                caught = list(recorded)
+    finally:
+        # re-emitted only after the recording context is closed (inside it, showwarning would record again)
+        for w in caught:
+            if issubclass(w.category, ROMWarning):
+                stderr.write(f"{cli.PROG}: warning: {cli._one_line(w.message)}\n")
+            else:
+                warnings.showwarning(w.message, w.category, w.filename, w.lineno)
 
 
 def rom_response(ops, omega, motion: str, progress, method: str, **options):

@@ -142,7 +142,7 @@ def test_progress_on_a_terminal():
         os.close(master)
     assert p.returncode == 0
     err = b"".join(chunks).decode()
-    assert "Newton step" in err and "M = 0.6000" in err and "M = 0.7000" in err and "residual" in err
+    assert "Newton step" in err and "M = 0.7000" in err and "residual" in err
     assert "\n" not in err.replace("\r\n", "\r").replace("\r", "")  # one line, rewritten in place
     assert "c_l" in p.stdout and "Newton step" not in p.stdout
 

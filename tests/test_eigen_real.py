@@ -305,6 +305,23 @@ def test_cli_warns_when_the_region_is_not_complete(monkeypatch):
     assert err.startswith("eigenfoil: warning: ") and "NOT complete" in err and err.count("\n") == 1
 
 
+def test_warnings_to_reemits_other_warnings_once():
+    """Other warnings raised under rom_cli.warnings_to are shown once, after the recording context (re-emitting them
+    inside it recorded them again, without end: the process ran out of memory)."""
+    import warnings
+
+    from explorer import rom_cli
+
+    err = io.StringIO()
+    with warnings.catch_warnings(record=True) as outer:
+        warnings.simplefilter("always")
+        with rom_cli.warnings_to(err):
+            warnings.warn("a Krylov warning", aero_rom.KrylovWarning)
+            warnings.warn("something else", RuntimeWarning)
+    assert err.getvalue().count("\n") == 1 and "a Krylov warning" in err.getvalue()
+    assert [str(w.message) for w in outer] == ["something else"]
+
+
 def test_cli_warns_outside_the_range_of_validity():
     """ROM1 (the default eigen model) asked for omega up to 2: its factor (30) exceeds 1 beyond omega = 1.3."""
     code, out, err = run(["response", *CASE, "--motion", "pitch", "--omega", "0:2:5", "--method", "eigen", "--json"])

@@ -209,6 +209,23 @@ def test_theodorsen_zero_thickness_limit():
         assert np.all(np.abs(cm - th["cm_" + key]) / np.abs(th["cl_" + key]) <= 0.01), motion
 
 
+def test_possio_zero_thickness_limit():
+    """NACA 0004 and 0002 at M = 0.5, extrapolated linearly to zero thickness, against the compressible flat plate
+    (Possio, ../shared/data/possio_flat_plate_m05.txt, interpolated by core.references): c_l within 5% (complex
+    difference; measured 0.2-4.4%, largest at omega = 2 and around 0.4, where the far field is weakest). NACA 0006
+    itself is 6-8% off: its steady lift slope alone is 6% above 2 pi / beta."""
+    w = np.array([0.1, 0.2, 0.4, 0.5, 0.7, 1.0, 1.5, 2.0])
+    res = {}
+    for name in ("naca0004", "naca0002"):
+        f = steady.solve_steady(make_ogrid(load_airfoil(name)), 0.5, 0.0)
+        res[name] = unsteady.frequency_response(unsteady.linearise(f, 0.25), w)
+    pos = references.interpolate_coefficients(references.possio_m05(), w)
+    for motion, key in (("pitch", "alpha"), ("plunge", "h")):
+        cl = 2 * res["naca0002"][motion].cl - res["naca0004"][motion].cl
+        err = np.abs(cl - pos["cl_" + key]) / np.abs(pos["cl_" + key])
+        assert np.all(err <= 0.05), (motion, err)
+
+
 def test_far_field_radius_10_vs_20_low_mach(naca0006_m01):
     """The wake leaves the domain without reflection: c_l changes by less than 2% between R = 10 and R = 20."""
     f = steady.solve_steady(make_ogrid(load_airfoil("naca0006"), radius=20.0), 0.1, 0.0)
@@ -218,10 +235,10 @@ def test_far_field_radius_10_vs_20_low_mach(naca0006_m01):
         assert np.all(np.abs(a - b) <= 0.02 * np.abs(b)), motion
 
 
-@pytest.mark.parametrize("mach,tol", [(0.1, 0.02), (0.5, 0.025)])
+@pytest.mark.parametrize("mach,tol", [(0.1, 0.02), (0.5, 0.02)])
 def test_grid_convergence_subsonic(mach, tol):
-    """129 x 51 against 257 x 101 for omega <= 2, NACA 0006. Measured: 0.8% at M = 0.1; at M = 0.5 1.1% up to
-    omega = 1 and 2.1% at omega = 2 (the acoustic wavelength upstream is then 3 chords)."""
+    """129 x 51 against 257 x 101 for omega <= 2, NACA 0006. Measured: 1.0% at M = 0.1; at M = 0.5 1.2% up to
+    omega = 1 and 1.8% at omega = 2 (the acoustic wavelength upstream is then 3 chords)."""
     w = np.array([0.1, 0.5, 1.0, 2.0])
     out = []
     for ni, nj in ((129, 51), (257, 101)):
