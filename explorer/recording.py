@@ -939,10 +939,16 @@ class Recording:
         if not self.committed:
             try:
                 if self.rec is not None:
-                    self.rec.disconnect()
+                    try:  # let the file sink's writer finish, or it may (re)create the file after the unlink
+                        self.rec.flush(timeout_sec=5.0)
+                    finally:
+                        self.rec.disconnect()
             finally:
                 if self.tmp is not None:
                     self.tmp.unlink(missing_ok=True)
+                    for _ in range(10):  # a writer thread still closing under load: remove what it leaves
+                        time.sleep(0.02)
+                        self.tmp.unlink(missing_ok=True)
         return False
 
 
