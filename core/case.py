@@ -9,7 +9,8 @@ The shift of the Arnoldi-Ritz model (its expansion point, equations (14)-(23)) s
 frequency omega_f, the next about ``AUTO_SHIFT_REAL + j omega_f``, until omega_f moves by less than AUTO_SHIFT_TOL
 (at most AUTO_SHIFT_PASSES models; the steady flow and the operators are computed once). With no flutter in the
 first pass the first model stands. Measured on NACA 64A010, alpha = 1 deg, Isogai case A, 37 states: flutter u_bar
--12.3 % / +15.5 % off the direct V-g at M = 0.75 / 0.8 about 0.5 + 0.5j, within 0.1 % about the tuned shift.
++0.36 % / -8.7 % off the direct V-g at M = 0.75 / 0.8 about 0.5 + 0.5j, +0.02 % / +0.05 % about the tuned shift
+(benchmarks/flutter.py agreement).
 
 ``progress(stage, fraction)`` (optional) is called as the case advances: stage one of STAGES, fraction in [0, 1]
 (each stage reports 0.0 when it starts and 1.0 when it ends, with intermediate values where the stage knows them:
@@ -55,6 +56,11 @@ class Case:
     shifts: tuple = ()  # the shift of every model built (the last is the one of ``rom``)
 
 
+def _check_shift_or_auto(shift):
+    """"auto", or the shift as a complex number (ValueError if it is neither)."""
+    return "auto" if isinstance(shift, str) and shift == "auto" else check_shift(shift)
+
+
 def resolve_section(section) -> TypicalSection:
     """A TypicalSection from a preset name or a TypicalSection."""
     if isinstance(section, TypicalSection):
@@ -80,7 +86,8 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
              states: int = DEFAULT_STATES, shift="auto", u_bar=None, progress=None,
              structural_only: bool = False, steady_options: dict | None = None) -> Case:
     """Run the aeroelastic chain for an airfoil (name, file or core.geometry.Airfoil) at Mach ``mach`` and ``alpha``
-    degrees. section: preset name or TypicalSection; states: Arnoldi-Ritz model size; shift: its complex shift or "auto" (see the module docstring);
+    degrees. section: preset name or TypicalSection; states: Arnoldi-Ritz model size; shift: its complex shift or
+    "auto" (see the module docstring);
     u_bar: reduced velocities of the root locus (default DEFAULT_U_POINTS points from 0.5 to 4 sqrt(mu)).
 
     Raises ValueError for bad input (before any heavy work) and core.steady.ConvergenceError when the steady flow
@@ -96,8 +103,7 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
     FlowCondition(mach, alpha)  # checks M and alpha
     ni, nj = _grid_shape(grid)
     states = check_states(states, 6, " (one Arnoldi block of plunge and pitch)")
-    auto = isinstance(shift, str) and shift == "auto"
-    shift = DEFAULT_SHIFT if auto else check_shift(shift)
+    shift = _check_shift_or_auto(shift)
     if u_bar is None:
         u = np.linspace(DEFAULT_U_LO, default_u_hi(sec), DEFAULT_U_POINTS)
     else:
@@ -121,8 +127,7 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
     flow = stage("steady", lambda: solve_steady(g, mach, alpha, **(steady_options or {})))
     axis = sec.elastic_axis
     ops = stage("linearise", lambda: linearise(flow, axis))
-    rom, model, loc, shifts, t_rom = flutter_rom(ops, sec, states, "auto" if auto else shift, u, structural_only,
-                                                 report)
+    rom, model, loc, shifts, t_rom = flutter_rom(ops, sec, states, shift, u, structural_only, report)
     timings.update(t_rom)
     timings["total"] = time.perf_counter() - t_all
     return Case(getattr(foil, "name", str(airfoil)), float(mach), float(alpha), sec, flow, ops, rom, model, loc,
@@ -137,8 +142,9 @@ def flutter_rom(ops, section: TypicalSection, states: int, shift, u_bar, structu
     from .rom import arnoldi_rom
 
     report = progress if progress is not None else (lambda stage, fraction: None)
-    auto = isinstance(shift, str) and shift == "auto"
-    shift = DEFAULT_SHIFT if auto else check_shift(shift)
+    shift = _check_shift_or_auto(shift)
+    auto = isinstance(shift, str)
+    shift = DEFAULT_SHIFT if auto else shift
     b, d = rom_inputs(ops)
     axis = section.elastic_axis
     timings = {"rom": 0.0, "locus": 0.0}
