@@ -62,6 +62,7 @@ from __future__ import annotations
 import math
 import os
 import platform
+import shutil
 import socket
 import subprocess
 import tempfile
@@ -892,6 +893,7 @@ class Recording:
         self.blueprint = blueprint
         self.recording_id = recording_id
         self.rec = None
+        self.work: Path | None = None  # private temporary folder of the file sink
         self.tmp: Path | None = None
         self.committed = False
         self.seconds = 0.0
@@ -902,17 +904,21 @@ class Recording:
         return self
 
     def open(self) -> "Recording":
-        """Create the temporary file and the stream (RecordingError if the folder is not writable)."""
+        """Create the stream, writing to a file in a private temporary folder (RecordingError if the output folder
+        is not writable). The output folder sees nothing until :meth:`commit`: the file sink's writer runs in
+        its own thread and may still (re)create its file while an interrupted run closes."""
         import rerun as rr
 
         self.t0 = time.perf_counter()
-        try:
-            fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".part", dir=self.path.parent)
+        try:  # the folder must take a file (os.access says yes to root even for /proc)
+            fd, probe = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".part", dir=self.path.parent)
         except OSError as exc:
             raise RecordingError(f"output folder {str(self.path.parent)!r} is not writable "
                                  f"({exc.strerror or exc})") from None
         os.close(fd)
-        self.tmp = Path(tmp)
+        os.unlink(probe)
+        self.work = Path(tempfile.mkdtemp(prefix="eigenfoil-recording-"))
+        self.tmp = self.work / (self.path.name + ".part")
         self.rec = rr.RecordingStream(APP_ID, recording_id=self.recording_id)
         sinks = [rr.FileSink(str(self.tmp))]
         if self.grpc_url:
@@ -925,13 +931,26 @@ class Recording:
         self.rec.send_blueprint(blueprint, make_active=True, make_default=True)
 
     def commit(self) -> Path:
+        """Flush, copy the file next to ``path`` under a temporary name and rename it to ``path`` (atomic)."""
         self.rec.flush(timeout_sec=60.0)
         self.rec.disconnect()
-        umask = os.umask(0o022)
-        os.umask(umask)
-        os.chmod(self.tmp, 0o666 & ~umask)  # mkstemp made it 0600; a recording is meant to be shared
-        os.replace(self.tmp, self.path)
+        try:
+            fd, part = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".part", dir=self.path.parent)
+        except OSError as exc:
+            raise RecordingError(f"output folder {str(self.path.parent)!r} is not writable "
+                                 f"({exc.strerror or exc})") from None
+        os.close(fd)
+        try:
+            shutil.copyfile(self.tmp, part)
+            umask = os.umask(0o022)
+            os.umask(umask)
+            os.chmod(part, 0o666 & ~umask)  # mkstemp made it 0600; a recording is meant to be shared
+            os.replace(part, self.path)
+        except BaseException:
+            Path(part).unlink(missing_ok=True)
+            raise
         self.committed = True
+        shutil.rmtree(self.work, ignore_errors=True)
         self.seconds = time.perf_counter() - self.t0
         return self.path
 
@@ -939,16 +958,10 @@ class Recording:
         if not self.committed:
             try:
                 if self.rec is not None:
-                    try:  # let the file sink's writer finish, or it may (re)create the file after the unlink
-                        self.rec.flush(timeout_sec=5.0)
-                    finally:
-                        self.rec.disconnect()
+                    self.rec.disconnect()
             finally:
-                if self.tmp is not None:
-                    self.tmp.unlink(missing_ok=True)
-                    for _ in range(10):  # a writer thread still closing under load: remove what it leaves
-                        time.sleep(0.02)
-                        self.tmp.unlink(missing_ok=True)
+                if self.work is not None:
+                    shutil.rmtree(self.work, ignore_errors=True)
         return False
 
 
