@@ -321,10 +321,13 @@ def test_interrupted_recording_leaves_nothing(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         with R.Recording(path) as r:
             r.rec.log("a", rr.Scalars(1.0))
-            assert list(tmp_path.iterdir())  # the temporary file exists meanwhile, under another name
-            assert not path.exists()
+            r.rec.flush(timeout_sec=10.0)
+            # the file being written lives in a private temporary folder; the output folder sees nothing yet
+            assert r.tmp.exists() and r.tmp.parent != tmp_path
+            assert list(tmp_path.iterdir()) == []
             raise KeyboardInterrupt
     assert list(tmp_path.iterdir()) == []
+    assert not r.work.exists()
 
 
 def test_no_convergence_leaves_nothing(tmp_path):
