@@ -67,7 +67,7 @@ class FarField:
     mass1: np.ndarray  # (ni-1, 2, 2) int kappa1 N_a N_b ds per edge
     massx: np.ndarray  # (ni-1, 2, 2) int M^2 n_xs N_a N_b ds per edge (the density perturbation of dPhi_far/dt)
     flux_inf: np.ndarray  # (ni-1, 2) int N_a dPhi_inf/dn ds
-    flux_h: np.ndarray  # (ni-1, 2) int N_a dh/dn ds
+    flux_h: np.ndarray  # (ni-1, 2) int N_a L[h] ds (the linearised mass flux of the vortex, steady part)
 
     @property
     def edges(self) -> np.ndarray:
@@ -145,12 +145,8 @@ def edge_residual(ff: FarField, phi_ring, gamma_b, wake_pot=None, wake_flux=None
         flux = flux + wake_flux
     r = -flux + np.einsum("kab,kb->ka", ff.mass0, d[e])
     if phid_ring is not None:
-        dd = phid_ring - gammad_b * ff.h
-        if waked_pot is not None:
-            dd = dd - waked_pot
-        r = r + np.einsum("kab,kb->ka", ff.mass1, dd[e])
-        rhod = gammad_b * ff.h if waked_pot is None else gammad_b * ff.h + waked_pot
-        r = r + np.einsum("kab,kb->ka", ff.massx, rhod[e])
+        fard = gammad_b * ff.h if waked_pot is None else gammad_b * ff.h + waked_pot  # d(Phi_far - Phi_inf)/dt
+        r = r + np.einsum("kab,kb->ka", ff.mass1, (phid_ring - fard)[e]) + np.einsum("kab,kb->ka", ff.massx, fard[e])
     return r
 
 
@@ -164,8 +160,9 @@ class WakeSheet:
     With ``g_k`` the potential jump at node k (upper minus lower), segment strengths the mean of their end values,
     the potential of the shed vorticity (bound vortex of strength g_0 at the quarter chord, :attr:`FarField.h`,
     plus the sheet of strength g - g_0, which is what the wake adds to it) at the ring nodes is ``W @ g`` and the
-    integrals of its steady mass flux ``L`` (module docstring) over the ring edges ``flux @ g``. Both vanish in steady flow (all g_k equal). The sheet
-    uses the Prandtl-Glauert stretching of the normal coordinate (as the compressible vortex of the far field).
+    integrals of its steady mass flux ``L`` (module docstring) over the ring edges ``flux @ g``. Both vanish in
+    steady flow (all g_k equal). The sheet uses the Prandtl-Glauert stretching of the normal coordinate (as the
+    compressible vortex of the far field).
     """
 
     x: np.ndarray  # (m,) wake node coordinates

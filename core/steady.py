@@ -455,6 +455,15 @@ def mach_tangent(disc: Discretisation, U: np.ndarray, flow: FlowCondition, h: fl
     return factorise(jacobian(disc, U, flow, state=st)).solve(-dR)
 
 
+def _unphysical_mach(disc, U, flow) -> float | None:
+    """The largest local Mach number of a converged state that is no solution of the model, else None: one that needs
+    the vacuum guard of the density, or with local Mach numbers above MAX_LOCAL_MACH, far beyond the weak shocks an
+    isentropic potential model can represent (reported as a failure, never as a result)."""
+    st = element_state(disc, U, flow)
+    m_max = float(np.sqrt(np.max(st.mach2)))
+    return m_max if np.any(st.clipped) or m_max > MAX_LOCAL_MACH else None
+
+
 def solve_steady(
     grid: OGrid,
     mach: float,
@@ -488,9 +497,7 @@ def solve_steady(
         # than the Mach continuation); if it fails, or lands on an unphysical state, continue in Mach number
         U, ok, res = newton(disc, initial_guess(disc, flow), flow, tol, min(max_iter, DIRECT_STEPS), history,
                             callback)
-        if ok:
-            st = element_state(disc, U, flow)
-            ok = not (np.any(st.clipped) or float(np.sqrt(np.max(st.mach2))) > MAX_LOCAL_MACH)
+        ok = ok and _unphysical_mach(disc, U, flow) is None
     if initial is None and mach > continuation_start and not ok:
         U_done = initial_guess(disc, FlowCondition(continuation_start, alpha_deg, nu0, nu1))
         m_done, dm, m_next = None, 0.025, continuation_start
@@ -524,19 +531,15 @@ def solve_steady(
             else:
                 U_start = U_done
     seconds = time.perf_counter() - t0
-    if ok:
-        st = element_state(disc, U, flow)
-        m_max = float(np.sqrt(np.max(st.mach2)))
-        if np.any(st.clipped) or m_max > MAX_LOCAL_MACH:
-            # a "solution" that needs the vacuum guard of the density, or with local Mach numbers far beyond the
-            # weak shocks an isentropic potential model can represent, is reported as a failure, not a result
-            raise ConvergenceError(
-                f"the steady solution for M = {mach}, alpha = {alpha_deg} deg is unphysical (local Mach number "
-                f"{m_max:.2f}, above {MAX_LOCAL_MACH} where the isentropic full-potential model is invalid); try a "
-                "finer grid, a lower Mach number or a smaller angle of attack",
-                res,
-                [h.residual for h in history],
-            )
+    m_max = _unphysical_mach(disc, U, flow) if ok else None
+    if m_max is not None:
+        raise ConvergenceError(
+            f"the steady solution for M = {mach}, alpha = {alpha_deg} deg is unphysical (local Mach number "
+            f"{m_max:.2f}, above {MAX_LOCAL_MACH} where the isentropic full-potential model is invalid); try a "
+            "finer grid, a lower Mach number or a smaller angle of attack",
+            res,
+            [h.residual for h in history],
+        )
     if not ok:
         raise ConvergenceError(
             f"Newton's method did not converge for M = {mach}, alpha = {alpha_deg} deg "

@@ -360,9 +360,7 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
                 u_range=(R._seq(case.locus.u_bar[0]), R._seq(case.locus.u_bar[-1])),
                 omega_range=(R._seq(omega[0]), R._seq(omega[-1]))))
             path = clock(rf.commit)
-        _say(stdout, f"saved {path} ({_mb(path):.2f} MB; {time.perf_counter() - t_start:.1f} s, of which "
-                     f"{clock.seconds:.2f} s logging and writing; flutter: "
-                     f"{case.locus.message})")
+        _say_saved(stdout, path, t_start, clock, f"flutter: {case.locus.message}")
         return _serve_until_interrupt(stdout, viewer)
     finally:
         if viewer is not None:
@@ -491,9 +489,7 @@ def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_st
                 locus_bounds=R.bounds_of(np.concatenate(locus_pts)) if locus_pts else None))
             path = clock(rf.commit)
         n_fl = sum(p["status"] == "flutter" for p in points)
-        _say(stdout, f"saved {path} ({_mb(path):.2f} MB; {time.perf_counter() - t_start:.1f} s, of which "
-                     f"{clock.seconds:.2f} s logging and writing; {len(points)} Mach "
-                     f"points, {n_fl} with flutter)")
+        _say_saved(stdout, path, t_start, clock, f"{len(points)} Mach points, {n_fl} with flutter")
         return _serve_until_interrupt(stdout, viewer)
     finally:
         if viewer is not None:
@@ -547,6 +543,11 @@ def _view(viewer, path, stdout, stderr) -> int:
         return EXIT_OK
     finally:
         viewer.stop()
+
+
+def _say_saved(stdout, path, t_start, clock, what: str) -> None:
+    _say(stdout, f"saved {path} ({_mb(path):.2f} MB; {time.perf_counter() - t_start:.1f} s, of which "
+                 f"{clock.seconds:.2f} s logging and writing; {what})")
 
 
 def _serve_until_interrupt(stdout, viewer) -> int:

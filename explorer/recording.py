@@ -910,13 +910,7 @@ class Recording:
         import rerun as rr
 
         self.t0 = time.perf_counter()
-        try:  # the folder must take a file (os.access says yes to root even for /proc)
-            fd, probe = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".part", dir=self.path.parent)
-        except OSError as exc:
-            raise RecordingError(f"output folder {str(self.path.parent)!r} is not writable "
-                                 f"({exc.strerror or exc})") from None
-        os.close(fd)
-        os.unlink(probe)
+        os.unlink(self._part_file())  # the folder must take a file (os.access says yes to root even for /proc)
         self.work = Path(tempfile.mkdtemp(prefix="eigenfoil-recording-"))
         self.tmp = self.work / (self.path.name + ".part")
         self.rec = rr.RecordingStream(APP_ID, recording_id=self.recording_id)
@@ -926,6 +920,16 @@ class Recording:
         self.rec.set_sinks(*sinks, default_blueprint=self.blueprint)
         return self
 
+    def _part_file(self) -> Path:
+        """A new empty temporary file next to ``path`` (RecordingError if the output folder is not writable)."""
+        try:
+            fd, part = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".part", dir=self.path.parent)
+        except OSError as exc:
+            raise RecordingError(f"output folder {str(self.path.parent)!r} is not writable "
+                                 f"({exc.strerror or exc})") from None
+        os.close(fd)
+        return Path(part)
+
     def send_blueprint(self, blueprint) -> None:
         """Replace the default blueprint (once the layout depends on results, e.g. the number of modes)."""
         self.rec.send_blueprint(blueprint, make_active=True, make_default=True)
@@ -934,12 +938,7 @@ class Recording:
         """Flush, copy the file next to ``path`` under a temporary name and rename it to ``path`` (atomic)."""
         self.rec.flush(timeout_sec=60.0)
         self.rec.disconnect()
-        try:
-            fd, part = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".part", dir=self.path.parent)
-        except OSError as exc:
-            raise RecordingError(f"output folder {str(self.path.parent)!r} is not writable "
-                                 f"({exc.strerror or exc})") from None
-        os.close(fd)
+        part = self._part_file()
         try:
             shutil.copyfile(self.tmp, part)
             umask = os.umask(0o022)
@@ -947,7 +946,7 @@ class Recording:
             os.chmod(part, 0o666 & ~umask)  # mkstemp made it 0600; a recording is meant to be shared
             os.replace(part, self.path)
         except BaseException:
-            Path(part).unlink(missing_ok=True)
+            part.unlink(missing_ok=True)
             raise
         self.committed = True
         shutil.rmtree(self.work, ignore_errors=True)
