@@ -10,13 +10,21 @@ free stream (rho = 1, speed 1 along x_s, rho' = -M^2 (dphi/dt + dphi/dx_s)):
 and with ``Phi = Phi_far + d``, ``Phi_far = Phi_inf + Gamma_o h (+ the wake sheet in unsteady flow)``:
 
     F = dPhi_inf/dn + L[Phi_far - Phi_inf] - kappa0 d - kappa1 dd/dt,
-    Phi_inf = x cos(alpha) + y sin(alpha),   h = -theta_c / (2 pi),
+    Phi_inf = x cos(alpha) + y sin(alpha),   h = 1/2 - theta_c / (2 pi),
 
 the free stream plus the compressible vortex (``theta_c`` the Prandtl-Glauert-stretched polar angle about the quarter
 chord in the free-stream frame, :func:`core.steady.vortex_angle`) whose strength ``Gamma_o`` is the potential jump
 where the wake cut meets the circle (the steady circulation; in unsteady flow the trailing-edge jump, the shed wake
 being the doublet sheet of :class:`WakeSheet`). ``L`` of the vortex and of the sheet is exact (their gradients are
 analytic); its time-derivative part ``-M^2 n_xs d(Phi_far)/dt`` enters A1 through :attr:`FarField.massx`.
+
+The branch of h is chosen with zero mean over the circle (h = +1/2 and -1/2 on the two sides of the cut, 0 upstream),
+as the potential of the doublet sheet that the vortex and its wake are. With h = -theta_c / (2 pi) instead (the same
+velocities), Phi_far carried the constant -Gamma_o / 2: harmless in steady and incompressible flow, but in unsteady
+compressible flow a potential that oscillates uniformly is no solution, and the far field pumped a spurious
+breathing field into the domain. Symmetric flows do not feel it (it is symmetric and carries no lift), lifting ones
+do: for NACA 0012 at alpha = 2 deg, M = 0.5 the pitch c_l changed by up to 10.9 % between R = 10 and 20 (omega 0.9);
+with the zero-mean branch by at most 3.3 %, as at alpha = 0.
 
 The remaining disturbance d is closed with the outgoing solutions of the linearised equation in uniform flow, in the
 Prandtl-Glauert coordinates (x_s / beta, y_s) centred on the circle, rho their radius: with
@@ -87,7 +95,9 @@ def far_field(grid: OGrid, mach: float, alpha: float, centre: float = 0.25) -> F
     beta = np.sqrt(1.0 - mach**2)
     ca, sa = np.cos(alpha), np.sin(alpha)
     phi_inf = xr * ca + yr * sa
-    h = -vortex_angle(xr, yr, alpha, beta, centre) / (2 * np.pi)
+    # zero mean over the circle (1/2 at the upper side of the cut, -1/2 at the lower): the vortex potential must not
+    # carry a constant times Gamma, which in unsteady compressible flow would pump the whole domain (see above)
+    h = 0.5 - vortex_angle(xr, yr, alpha, beta, centre) / (2 * np.pi)
 
     dx, dy = np.diff(xr), np.diff(yr)
     length = np.hypot(dx, dy)
