@@ -305,3 +305,28 @@ def test_unsteady_solution_fields(subsonic):
     fy = sol.cp * surf.dx + surf.cp * ddx
     cl = np.sum(-fx * np.sin(a) + fy * np.cos(a))
     assert abs(cl - sol.cl) <= 1e-8 * abs(sol.cl)
+
+
+def test_plunge_of_a_symmetric_airfoil_is_antisymmetric():
+    """NACA 0012 at alpha = 0, M = 0.5, plunging: the unsteady potential is exactly antisymmetric about the chord,
+    phi(i) = -phi(mirror of i) at every node (analytic: the problem is symmetric, the excitation antisymmetric).
+    Measured 1.4e-14; with a far-field vortex potential of non-zero mean (the branch -theta/2pi) the symmetric part
+    was 1.38 times the largest |phi|."""
+    f = steady.solve_steady(make_ogrid(load_airfoil("naca0012"), 65, 25), 0.5, 0.0)
+    sol = unsteady.unsteady_solution(unsteady.linearise(f, 0.25), "plunge", 0.5)
+    sym = sol.phi + sol.phi[::-1]
+    assert np.max(np.abs(sym)) <= 1e-8 * np.max(np.abs(sol.phi))
+
+
+def test_far_field_radius_10_vs_20_lifting():
+    """A lifting case, NACA 0012 at alpha = 2 deg, M = 0.5: c_l of pitch and plunge changes by less than 4% between
+    outer radius 10 and 20 chords (the same wall spacing; 101 radial nodes at R = 20 keep the outer cells below
+    1.1 chords). Measured 3.3% (omega 0.35); with a vortex potential of non-zero mean 10.9% (omega 0.9)."""
+    w = np.array([0.2, 0.35, 0.5, 0.7, 0.9, 1.0])
+    out = []
+    for radius, nj in ((10.0, 51), (20.0, 101)):
+        g = make_ogrid(load_airfoil("naca0012"), 129, nj, radius=radius, wall_spacing=0.005)
+        out.append(unsteady.frequency_response(unsteady.linearise(steady.solve_steady(g, 0.5, 2.0), 0.25), w))
+    for motion in ("pitch", "plunge"):
+        a, b = out[0][motion].cl, out[1][motion].cl
+        assert np.all(np.abs(a - b) <= 0.04 * np.abs(b)), (motion, np.abs(a - b) / np.abs(b))
