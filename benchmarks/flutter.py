@@ -15,28 +15,29 @@ boundary: the 15-point boundaries (M = 0.5:0.85:0.025) of NACA 64A010 (alpha = 1
 references: the Theodorsen check section with NACA 0006 at M = 0.1 (u_bar 2.184, omega/omega_alpha 0.649, V-g with
     Theodorsen) and NACA 0004 at M = 0.5 with Isogai A (flat-plate Possio speed index 2.083), on 129x51.
 
-Measured 2026-12-13 (session 3: mass-flux far field, nu0 = 0.1) on the shared 2-core machine, 129x51; results/
-holds the CSVs and the JSON:
+Measured 2026-12-13 (session 4: the far-field vortex potential with zero mean, which changed the lifting cases; the
+symmetric NACA 0012 at alpha 0 is unchanged to every digit) on the shared 2-core machine, 129x51; results/ holds the
+CSVs and the JSON:
 
 * agreement, flutter u_bar (deviation from V-g direct), fixed shift 0.5 + 0.5j / tuned shift ("auto"):
-      M = 0.75: V-g direct 8.07170 (speed index 1.04205, omega/omega_alpha 1.09737, omega_bar 0.27191);
-                K = 37 +0.362 % / +0.020 %, 49 +4.30 % / +0.003 %, 73 -0.209 % / 0.000 %, 97 +0.50 % / 0.000 %,
-                121 +0.078 % / 0.000 %, 181 0.000 % / 0.000 %
-      M = 0.80: V-g direct 4.32413 (0.55824, 0.82717, 0.38258);
-                K = 37 -8.66 % / +0.049 %, 49 -5.19 % / +0.001 %, 73 -0.071 % / 0.000 %, 97 +0.41 % / 0.000 %,
-                121 -0.019 % / 0.000 %, 181 0.000 % / 0.000 %
-  The tuned shift (0.1 + j omega_f) puts the expansion point at the flutter frequency: |Qhat| there within 2e-2
-  (37 states) to 5e-12 (181).
-* boundaries, 73 states, tuned shift, speed index: NACA 64A010 alpha 1: 1.912 (M 0.5) ... 1.143 (0.7), 1.042
-  (0.75), 0.804 (0.775), 0.558 (0.8), then 2.11 at 0.825 and 2.08 at 0.85 (another mode, omega/omega_alpha 4.5
-  and 1.9). Refined (M = 0.805:0.82:0.005): 0.491, 0.452, 0.348 (0.815), 0.371 (0.82): the steady flow jumps to the
-  strong-shock branch between 0.81 and 0.815 (c_l 0.45 -> 0.82), and the dip bottoms out at M = 0.815, speed index
-  0.348, before the bending-torsion flutter disappears at 0.825. NACA 0012 alpha 0: 1.781 (0.5) ... 0.482 (0.8),
-  0.401 (0.825), 0.328 (0.85), refined 0.288 (0.86), 0.283 (0.87), no steady solution at 0.88 (local Mach > 2):
-  the dip bottoms out at M ~ 0.87, speed index 0.283. ROM check (rom_error, 3 direct solves near omega_f) <= 3.5e-5.
-  Wall time of a 15-point boundary, 2 local workers, 73 states: 75.7 s (64A010; per point mean (max): steady 2.80
-  (12.6) s, operators 1.13 (1.65) s, ROM 1.94 (2.94) s (two or three models: the shift tuning), root locus 2.69
-  (3.67) s, total with the ROM check 9.4 (19.1) s) and 64.4 s (0012: 1.78, 1.13, 1.67, 2.48, 7.7 s).
+      M = 0.75: V-g direct 7.92832 (speed index 1.02354, omega/omega_alpha 1.08179, omega_bar 0.27289);
+                K = 37 +3.46 % / -0.006 %, 49 +5.10 % / +0.001 %, 73 +0.144 % / 0.000 %, 97 -0.170 % / 0.000 %,
+                121 -0.035 % / 0.000 %, 181 0.000 % / 0.000 %
+      M = 0.80: V-g direct 4.37466 (0.56477, 0.82876, 0.37889);
+                K = 37 -2.05 % / +0.008 %, 49 -1.65 % / -0.001 %, 73 +0.64 % / 0.000 %, 97 -0.061 % / 0.000 %,
+                121 -0.005 % / 0.000 %, 181 0.000 % / 0.000 %
+  (session 3, with the old vortex branch: V-g 8.07170 and 4.32413.) The tuned shift (0.1 + j omega_f) puts the
+  expansion point at the flutter frequency: |Qhat| there within 7e-3 (37 states) to 2e-12 (181).
+* boundaries, 73 states, tuned shift, speed index: NACA 64A010 alpha 1: 1.885 (M 0.5) ... 1.142 (0.7), 1.024
+  (0.75), 0.809 (0.775), 0.565 (0.8), then 2.52 at 0.825 and 1.74 at 0.85 (another mode, omega/omega_alpha 4.6
+  and 1.6). Refined (M = 0.805:0.82:0.005): 0.543, 0.526, 0.487 (0.815), 0.501 (0.82): the dip bottoms out at
+  M = 0.815, speed index 0.487 (session 3: 0.348, an artefact of the vortex branch), before the bending-torsion
+  flutter disappears at 0.825. NACA 0012 alpha 0: 1.781 (0.5) ... 0.482 (0.8), 0.401 (0.825), 0.328 (0.85),
+  refined 0.288 (0.86), 0.283 (0.87), no steady solution at 0.88 (local Mach > 2): the dip bottoms out at M ~ 0.87,
+  speed index 0.283. ROM check (rom_error, 3 direct solves near omega_f) <= 3.5e-5.
+  Wall time of a 15-point boundary, 2 local workers, 73 states: 52.5 s (64A010; per point mean (max): steady 2.05
+  (11.9) s, operators 0.76 (0.85) s, ROM 1.23 (1.86) s (two or three models: the shift tuning), root locus 1.80
+  (2.86) s, total with the ROM check 6.4 (17.5) s) and 42.0 s (0012: 0.71, 0.83, 1.21, 1.82, 5.1 s).
 * references: NACA 0006 M = 0.1, Theodorsen section: u_bar 2.16052 (V-g direct and K = 37, 73, 181), -1.08 % from
   2.184, omega/omega_alpha 0.6534 (+0.7 %). NACA 0004 M = 0.5, Isogai A: speed index 1.97645 (-5.1 % from the flat
   plate 2.083; the session-2 thickness series 0002 2.020, 0004 1.977, 0008 1.889, 0012 1.782 extrapolated to

@@ -9,7 +9,7 @@ The shift of the Arnoldi-Ritz model (its expansion point, equations (14)-(23)) s
 frequency omega_f, the next about ``AUTO_SHIFT_REAL + j omega_f``, until omega_f moves by less than AUTO_SHIFT_TOL
 (at most AUTO_SHIFT_PASSES models; the steady flow and the operators are computed once). With no flutter in the
 first pass the first model stands. Measured on NACA 64A010, alpha = 1 deg, Isogai case A, 37 states: flutter u_bar
-+0.36 % / -8.7 % off the direct V-g at M = 0.75 / 0.8 about 0.5 + 0.5j, +0.02 % / +0.05 % about the tuned shift
++3.46 % / -2.05 % off the direct V-g at M = 0.75 / 0.8 about 0.5 + 0.5j, -0.006 % / +0.008 % about the tuned shift
 (benchmarks/flutter.py agreement).
 
 ``progress(stage, fraction)`` (optional) is called as the case advances: stage one of STAGES, fraction in [0, 1]
