@@ -3,6 +3,7 @@
     OPENBLAS_NUM_THREADS=1 /work/venv/bin/python benchmarks/flutter.py agreement [--grid 129x51]
     OPENBLAS_NUM_THREADS=1 /work/venv/bin/python benchmarks/flutter.py boundary [--workers 2] [--states 73]
     OPENBLAS_NUM_THREADS=1 /work/venv/bin/python benchmarks/flutter.py references
+    OPENBLAS_NUM_THREADS=1 /work/venv/bin/python benchmarks/flutter.py radius
 
 agreement: NACA 64A010, alpha = 1 deg, Isogai case A at M = 0.75 and 0.8: flutter u_bar of the Arnoldi-Ritz root
     locus with K states (37, 73, 181 and a few between) about s = 0.5 + 0.5j and about the tuned shift
@@ -12,6 +13,8 @@ agreement: NACA 64A010, alpha = 1 deg, Isogai case A at M = 0.75 and 0.8: flutte
 boundary: the 15-point boundaries (M = 0.5:0.85:0.025) of NACA 64A010 (alpha = 1 deg) and NACA 0012 (alpha = 0),
     Isogai case A, on local Dask worker processes: wall time and the per-point split (steady, operators, ROM, root
     locus); CSV in recordings/ (gitignored) and where the dip bottoms out.
+radius: the flutter point of NACA 64A010 (alpha 1, Isogai A, M 0.75, 0.8, 0.815) at outer radius 10, 20 and 40
+    chords with the same wall spacing: how far the far field moves a transonic flutter point.
 references: the Theodorsen check section with NACA 0006 at M = 0.1 (u_bar 2.184, omega/omega_alpha 0.649, V-g with
     Theodorsen) and NACA 0004 at M = 0.5 with Isogai A (flat-plate Possio speed index 2.083), on 129x51.
 
@@ -38,6 +41,8 @@ CSVs and the JSON:
   Wall time of a 15-point boundary, 2 local workers, 73 states: 52.5 s (64A010; per point mean (max): steady 2.05
   (11.9) s, operators 0.76 (0.85) s, ROM 1.23 (1.86) s (two or three models: the shift tuning), root locus 1.80
   (2.86) s, total with the ROM check 6.4 (17.5) s) and 42.0 s (0012: 0.71, 0.83, 1.21, 1.82, 5.1 s).
+* radius (121 states, tuned shift), speed index at R = 10 / 20 / 40: M 0.75 1.0235 / 1.0898 / 1.0642, M 0.8
+  0.5648 / 0.5693 / 0.5651, M 0.815 0.4872 / 0.4774 / 0.4726 (the differences oscillate with R: reflections).
 * references: NACA 0006 M = 0.1, Theodorsen section: u_bar 2.16052 (V-g direct and K = 37, 73, 181), -1.08 % from
   2.184, omega/omega_alpha 0.6534 (+0.7 %). NACA 0004 M = 0.5, Isogai A: speed index 1.97645 (-5.1 % from the flat
   plate 2.083; the session-2 thickness series 0002 2.020, 0004 1.977, 0008 1.889, 0012 1.782 extrapolated to
@@ -182,9 +187,32 @@ def references(args):
         print(f"  V-g direct {ref[0]} vs {ref[1]}: {100 * (val / ref[1] - 1):+.2f}%")
 
 
+RADIUS_GRIDS = ((10.0, 51), (20.0, 101), (40.0, 171))  # outer cells below 1.3 chords
+RADIUS_WALL = 0.005
+
+
+def radius(args):
+    """The flutter point (tuned-shift ROM of the flutter commands) against the outer radius, same wall spacing."""
+    from core.case import DEFAULT_STATES, DEFAULT_U_LO, DEFAULT_U_POINTS, resolve_section
+
+    sec = resolve_section("isogai-a")
+    u = np.linspace(DEFAULT_U_LO, default_u_hi(sec), DEFAULT_U_POINTS)
+    print(f"NACA 64A010, alpha 1 deg, Isogai A, {DEFAULT_STATES} states, tuned shift; 129 x nj, wall spacing "
+          f"{RADIUS_WALL}: flutter speed index (omega/omega_alpha, omega_bar) against the outer radius")
+    print("    M  " + "  ".join(f"{f'R {r:g} ({nj})':>26}" for r, nj in RADIUS_GRIDS))
+    for mach in (0.75, 0.8, 0.815):
+        cells = []
+        for r, nj in RADIUS_GRIDS:
+            g = make_ogrid(load_airfoil("naca64a010"), 129, nj, radius=r, wall_spacing=RADIUS_WALL)
+            ops = linearise(solve_steady(g, mach, 1.0), sec.elastic_axis)
+            f = flutter_rom(ops, sec, DEFAULT_STATES, "auto", u)[2].flutter
+            cells.append(f"{f.speed_index:.4f} ({f.frequency_ratio:.4f}, {f.omega_bar:.3f})" if f else "no flutter")
+        print(f"{mach:6.3f}  " + "  ".join(f"{c:>26}" for c in cells), flush=True)
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("what", choices=("agreement", "boundary", "references"))
+    p.add_argument("what", choices=("agreement", "boundary", "references", "radius"))
     p.add_argument("--grid", default="129x51")
     p.add_argument("--states", type=int, nargs="*", default=None)
     p.add_argument("--workers", type=int, default=2)
@@ -197,6 +225,8 @@ def main():
         elif args.what == "boundary":
             args.states = (args.states or [73])[0]
             boundary(args)
+        elif args.what == "radius":
+            radius(args)
         else:
             args.states = args.states or [37, 73, 181]
             references(args)
