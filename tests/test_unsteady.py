@@ -330,3 +330,16 @@ def test_far_field_radius_10_vs_20_lifting():
     for motion in ("pitch", "plunge"):
         a, b = out[0][motion].cl, out[1][motion].cl
         assert np.all(np.abs(a - b) <= 0.04 * np.abs(b)), (motion, np.abs(a - b) / np.abs(b))
+
+
+def test_panel_method_bad_input():
+    """The reference refuses what it does not model: a blunt trailing edge, a cambered airfoil, bad frequencies."""
+    with pytest.raises(ValueError, match="blunt"):
+        panel_method.panel_response(naca4("0006"), [0.5])
+    with pytest.raises(ValueError, match="symmetric"):
+        panel_method.panel_response(naca4("2412", closed_te=True), [0.5])
+    for bad in ([-0.1], [np.nan], []):
+        with pytest.raises(ValueError, match="frequencies"):
+            panel_method.panel_response(naca4("0006", closed_te=True), bad)
+    with pytest.raises(ValueError, match="n_panels"):
+        panel_method.panel_response(naca4("0006", closed_te=True), [0.5], n_panels=41)
