@@ -25,7 +25,7 @@ h/c, pitch nose-up per radian about x_p; c_l positive up; c_m nose-up about x_p.
 ``cl_h, cl_alpha, cm_h, cm_alpha``.
 
 Accuracy (measured): on NACA 0001 it is within 0.75 % of Theodorsen for 0 < w <= 2 with 800 panels; on NACA 0006 the
-lift changes by 0.25 % from 400 to 800 panels at w = 2.
+plunge lift at w = 2 changes by 0.46 % from 400 to 800 panels and by 0.26 % from 800 to 1600 (first order).
 """
 from __future__ import annotations
 
