@@ -105,17 +105,18 @@ def panel_response(airfoil: Airfoil, omegas, axis: float = 0.25, n_panels: int =
     sc = 0.5 * (sc[:-1] + sc[1:])
     Ds = np.gradient(np.eye(n), sc, axis=0, edge_order=2)  # d/ds at the panel midpoints
 
-    def solve(sigma, rows):
-        """The n doublet rows plus one condition row ``rows = (coefficients of phi, of Gamma, right-hand side)``."""
+    def solve(sigma, row, gamma_coef, rhs_row, jump):
+        """The n doublet rows plus one condition row (coefficients of phi ``row``, of Gamma ``gamma_coef``, right-hand
+        side ``rhs_row``) for the source strengths ``sigma`` (n,) or (n, m): one matrix, m right-hand sides."""
         A = np.zeros((n + 1, n + 1), complex)
         A[:n, :n] = -D
-        A[:n, n] = -(Dw @ rows[3])
-        A[n, :n], A[n, n] = rows[0], rows[1]
-        rhs = np.concatenate([-(S @ sigma), [rows[2]]])
+        A[:n, n] = -(Dw @ jump)
+        A[n, :n], A[n, n] = row, gamma_coef
+        rhs = np.concatenate([-(S @ sigma), np.reshape(rhs_row, (1,) + np.shape(sigma)[1:])])
         return np.linalg.solve(A, rhs)
 
     # steady flow at alpha = 0: symmetric, no circulation
-    steady = solve(-nx.astype(complex), (np.zeros(n), 1.0, 0.0, np.ones(wa.size))).real
+    steady = solve(-nx.astype(complex), np.zeros(n), 1.0, 0.0, np.ones(wa.size)).real
     qbar = tx + Ds @ steady[:n]
     # mean-flow speed along the wake line (from the steady potential) and the convection time to each wake edge
     xe = np.concatenate([wa, wb[-1:]])
@@ -139,17 +140,18 @@ def panel_response(airfoil: Airfoil, omegas, axis: float = 0.25, n_panels: int =
             jump = (np.exp(-1j * w * ta) - np.exp(-1j * w * tb)) / (1j * w * (tb - ta))
         else:
             jump = np.ones(wa.size, complex)
-        for motion in ("h", "alpha"):
-            if motion == "alpha":
-                alpha, vbx, vby = 1.0, 1j * w * my, -1j * w * (mx - axis)
-            else:
-                alpha, vbx, vby = 0.0, np.zeros(n, complex), np.full(n, -1j * w)
-            sigma = vbx * nx + vby * ny - alpha * ny
-            known = alpha * qbar * ty - qbar * (vbx * tx + vby * ty) + vbx  # Cp' = -2 (qbar phi_s + j w phi + known)
-            cp_row = qbar[:, None] * Ds + 1j * w * np.eye(n)
-            kutta = (cp_row[-1] - cp_row[0], 0.0, -(known[-1] - known[0]), jump)  # Cp'(upper TE) = Cp'(lower TE)
-            phi = solve(sigma, kutta)[:n]
-            cp = -2.0 * (cp_row @ phi + known)
-            out["cl_" + motion][i] = -np.sum(cp * ny * length)
-            out["cm_" + motion][i] = np.sum(cp * ((mx - axis) * ny - my * nx) * length)
+        # the two motions (columns: plunge, pitch) share the matrix
+        alpha = np.array([0.0, 1.0])
+        vbx = np.stack([np.zeros(n, complex), 1j * w * my], axis=1)
+        vby = np.stack([np.full(n, -1j * w), -1j * w * (mx - axis)], axis=1)
+        sigma = vbx * nx[:, None] + vby * ny[:, None] - alpha * ny[:, None]
+        # Cp' = -2 (qbar phi_s + j w phi + known)
+        known = (alpha * (qbar * ty)[:, None] - qbar[:, None] * (vbx * tx[:, None] + vby * ty[:, None]) + vbx)
+        cp_row = qbar[:, None] * Ds + 1j * w * np.eye(n)
+        # the Kutta row: Cp'(upper TE) = Cp'(lower TE)
+        phi = solve(sigma, cp_row[-1] - cp_row[0], 0.0, -(known[-1] - known[0]), jump)[:n]
+        cp = -2.0 * (cp_row @ phi + known)
+        for k, motion in enumerate(("h", "alpha")):
+            out["cl_" + motion][i] = -np.sum(cp[:, k] * ny * length)
+            out["cm_" + motion][i] = np.sum(cp[:, k] * ((mx - axis) * ny - my * nx) * length)
     return out
