@@ -62,7 +62,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from core.aeroelastic import default_u_hi, qhat_direct, qhat_rom, vg_from_direct, vg_from_rom  # noqa: E402
-from core.case import flutter_rom  # noqa: E402
+from core.case import DEFAULT_STATES, DEFAULT_U_LO, DEFAULT_U_POINTS, flutter_rom, resolve_section  # noqa: E402
 from core.eigenmodes import blas_threads  # noqa: E402
 from core.geometry import load_airfoil  # noqa: E402
 from core.grid import make_ogrid, parse_grid  # noqa: E402
@@ -193,8 +193,6 @@ RADIUS_WALL = 0.005
 
 def radius(args):
     """The flutter point (tuned-shift ROM of the flutter commands) against the outer radius, same wall spacing."""
-    from core.case import DEFAULT_STATES, DEFAULT_U_LO, DEFAULT_U_POINTS, resolve_section
-
     sec = resolve_section("isogai-a")
     u = np.linspace(DEFAULT_U_LO, default_u_hi(sec), DEFAULT_U_POINTS)
     print(f"NACA 64A010, alpha 1 deg, Isogai A, {DEFAULT_STATES} states, tuned shift; 129 x nj, wall spacing "
