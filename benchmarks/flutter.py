@@ -19,7 +19,7 @@ references: the Theodorsen check section with NACA 0006 at M = 0.1 (u_bar 2.184,
     Theodorsen) and NACA 0004 at M = 0.5 with Isogai A (flat-plate Possio speed index 2.083), on 129x51.
 
 Measured 2026-12-13 (session 4: the far-field vortex potential with zero mean, which changed the lifting cases; the
-symmetric NACA 0012 at alpha 0 is unchanged to every digit) on the shared 2-core machine, 129x51; results/ holds the
+symmetric NACA 0012 at alpha 0 is unchanged in every printed digit) on the shared 2-core machine, 129x51; results/ holds the
 CSVs and the JSON:
 
 * agreement, flutter u_bar (deviation from V-g direct), fixed shift 0.5 + 0.5j / tuned shift ("auto"):
@@ -61,8 +61,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from core.aeroelastic import default_u_hi, qhat_direct, qhat_rom, vg_from_direct, vg_from_rom  # noqa: E402
-from core.case import DEFAULT_STATES, DEFAULT_U_LO, DEFAULT_U_POINTS, flutter_rom, resolve_section  # noqa: E402
+from core.aeroelastic import qhat_direct, qhat_rom, vg_from_direct, vg_from_rom  # noqa: E402
+from core.case import DEFAULT_STATES, default_u_bar, flutter_rom, resolve_section  # noqa: E402
 from core.eigenmodes import blas_threads  # noqa: E402
 from core.geometry import load_airfoil  # noqa: E402
 from core.grid import make_ogrid, parse_grid  # noqa: E402
@@ -83,9 +83,10 @@ def operators(foil, mach, alpha, grid, section):
     return flow, ops, t1 - t0, time.perf_counter() - t1
 
 
-def rom_flutter(ops, section, k, shift="auto", n_u=200):
-    """(rom, locus, rom seconds, locus seconds, shifts) of core.case.flutter_rom (shift a number or "auto")."""
-    rom, _, loc, shifts, t = flutter_rom(ops, section, k, shift, np.linspace(0.5, default_u_hi(section), n_u))
+def rom_flutter(ops, section, k, shift="auto"):
+    """(rom, locus, rom seconds, locus seconds, shifts) of core.case.flutter_rom (shift a number or "auto") on the
+    default u_bar grid of the flutter commands."""
+    rom, _, loc, shifts, t = flutter_rom(ops, section, k, shift, default_u_bar(section))
     return rom, loc, t["rom"], t["locus"], shifts
 
 
@@ -194,7 +195,7 @@ RADIUS_WALL = 0.005
 def radius(args):
     """The flutter point (tuned-shift ROM of the flutter commands) against the outer radius, same wall spacing."""
     sec = resolve_section("isogai-a")
-    u = np.linspace(DEFAULT_U_LO, default_u_hi(sec), DEFAULT_U_POINTS)
+    u = default_u_bar(sec)
     print(f"NACA 64A010, alpha 1 deg, Isogai A, {DEFAULT_STATES} states, tuned shift; 129 x nj, wall spacing "
           f"{RADIUS_WALL}: flutter speed index (omega/omega_alpha, omega_bar) against the outer radius")
     print("    M  " + "  ".join(f"{f'R {r:g} ({nj})':>26}" for r, nj in RADIUS_GRIDS))

@@ -494,8 +494,7 @@ def rom_accuracy(rom, ops, section: TypicalSection, omegas) -> np.ndarray:
 CHECK_FACTORS = (0.8, 1.0, 1.25)
 
 
-def _vg_refined(section, omegas, qfun, rtol=1e-7):
-    return vg_flutter_refined(section, qfun, omegas, rtol)
+VG_RTOL = 1e-7  # relative tolerance of the refined V-g crossing frequency
 
 
 def vg_from_direct(ops, section: TypicalSection, omegas, refine: bool = True) -> VgResult:
@@ -504,7 +503,7 @@ def vg_from_direct(ops, section: TypicalSection, omegas, refine: bool = True) ->
     the two branches), reusing core.typical_section.vg_flutter; with ``refine`` the g = 0 crossing is then solved by
     Brent's method with further direct solves. Returns a VgResult."""
     if refine:
-        return _vg_refined(section, omegas, lambda w: qhat_direct(ops, section, w))
+        return vg_flutter_refined(section, lambda w: qhat_direct(ops, section, w), omegas, VG_RTOL)
     from .typical_section import vg_flutter
 
     return vg_flutter(section, omegas, qhat_direct(ops, section, omegas))
@@ -512,4 +511,4 @@ def vg_from_direct(ops, section: TypicalSection, omegas, refine: bool = True) ->
 
 def vg_from_rom(rom, section: TypicalSection, omegas, axis: float) -> VgResult:
     """V-g flutter (31) with the aerodynamics of a reduced-order model (refined by Brent's method)."""
-    return _vg_refined(section, omegas, lambda w: qhat_rom(rom, section, w, axis))
+    return vg_flutter_refined(section, lambda w: qhat_rom(rom, section, w, axis), omegas, VG_RTOL)

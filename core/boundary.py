@@ -408,7 +408,7 @@ def flutter_boundary(airfoil, alpha: float, machs, section="isogai-a", grid=(129
                      max_iter: int | None = None) -> list[dict]:
     """Convenience wrapper of run_boundary: airfoil a name, file or Airfoil; section a preset name or TypicalSection;
     machs an array or a 'start:stop:step' string; path None keeps the rows in memory only (no CSV)."""
-    from .case import resolve_section
+    from .case import check_shift_or_auto, resolve_section
     from .geometry import Airfoil, load_airfoil
     from .steady import FlowCondition
 
@@ -418,5 +418,5 @@ def flutter_boundary(airfoil, alpha: float, machs, section="isogai-a", grid=(129
         FlowCondition(float(mm), alpha)
     foil = airfoil if isinstance(airfoil, Airfoil) else load_airfoil(str(airfoil))
     case = BoundaryCase(foil, float(alpha), sec, tuple(int(v) for v in grid), float(radius), int(states),
-                        shift if shift == "auto" else complex(shift), u_max, max_iter=max_iter)
+                        check_shift_or_auto(shift), u_max, max_iter=max_iter)
     return run_boundary(case, m, path, scheduler=scheduler, workers=workers, progress=progress)

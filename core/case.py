@@ -28,7 +28,8 @@ from .aeroelastic import (AeroelasticModel, FlutterPoint, RootLocus, aeroelastic
 from .aero_rom import DEFAULT_SHIFT, DEFAULT_STATES, check_shift, check_states  # one place for ROM defaults
 from .typical_section import PRESETS, TypicalSection
 
-__all__ = ["Case", "run_case", "flutter_rom", "resolve_section", "STAGES", "DEFAULT_SHIFT", "DEFAULT_STATES", "DEFAULT_U_POINTS"]
+__all__ = ["Case", "run_case", "flutter_rom", "resolve_section", "check_shift_or_auto", "default_u_bar", "STAGES",
+           "DEFAULT_SHIFT", "DEFAULT_STATES", "DEFAULT_U_POINTS"]
 
 STAGES = ("grid", "steady", "linearise", "rom", "locus")
 DEFAULT_U_POINTS = 200
@@ -56,9 +57,14 @@ class Case:
     shifts: tuple = ()  # the shift of every model built (the last is the one of ``rom``)
 
 
-def _check_shift_or_auto(shift):
+def check_shift_or_auto(shift):
     """"auto", or the shift as a complex number (ValueError if it is neither)."""
     return "auto" if isinstance(shift, str) and shift == "auto" else check_shift(shift)
+
+
+def default_u_bar(section: TypicalSection) -> np.ndarray:
+    """The reduced velocities of the root locus: DEFAULT_U_POINTS from DEFAULT_U_LO to 4 sqrt(mu)."""
+    return np.linspace(DEFAULT_U_LO, default_u_hi(section), DEFAULT_U_POINTS)
 
 
 def resolve_section(section) -> TypicalSection:
@@ -103,9 +109,9 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
     FlowCondition(mach, alpha)  # checks M and alpha
     ni, nj = _grid_shape(grid)
     states = check_states(states, 6, " (one Arnoldi block of plunge and pitch)")
-    shift = _check_shift_or_auto(shift)
+    shift = check_shift_or_auto(shift)
     if u_bar is None:
-        u = np.linspace(DEFAULT_U_LO, default_u_hi(sec), DEFAULT_U_POINTS)
+        u = default_u_bar(sec)
     else:
         u = np.asarray(u_bar, float).ravel()
         if u.size < 2 or not np.all(np.isfinite(u)) or np.any(u <= 0) or np.any(np.diff(u) <= 0):
@@ -142,7 +148,7 @@ def flutter_rom(ops, section: TypicalSection, states: int, shift, u_bar, structu
     from .rom import arnoldi_rom
 
     report = progress if progress is not None else (lambda stage, fraction: None)
-    shift = _check_shift_or_auto(shift)
+    shift = check_shift_or_auto(shift)
     auto = isinstance(shift, str)
     shift = DEFAULT_SHIFT if auto else shift
     b, d = rom_inputs(ops)

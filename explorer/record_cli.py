@@ -402,6 +402,7 @@ def cmd_record_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO
 def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_start) -> int:
     import numpy as np
 
+    from core.boundary import shift_text
     from core.case import DEFAULT_SHIFT, run_case
     from core.eigenmodes import QuadraticPencil, blas_threads, eigenmodes
     from core.steady import ConvergenceError
@@ -427,7 +428,7 @@ def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_st
             "Mach numbers": ", ".join(f"{m:g}" for m in machs),
             "grid": f"{ni}x{nj}, outer radius {bcase.radius:g} chords",
             "structure": _structure_text(args, bcase.section),
-            "Arnoldi-Ritz ROM": f"{bcase.states} states, shift {bcase.shift if bcase.shift == 'auto' else f'{bcase.shift:.4g}'}",
+            "Arnoldi-Ritz ROM": f"{bcase.states} states, shift {shift_text(bcase.shift)}",
             "root locus": f"{u_bar.size} u_bar from {u_bar[0]:g} to {u_bar[-1]:g}",
             "eigenvalues": "Ritz values only" if region is None else f"{region.describe()} and Ritz values",
         }

@@ -86,8 +86,8 @@ def test_isogai_37_and_181_states_agree_with_the_direct_vg(mach):
     """Issue 5: NACA 64A010, alpha = 1 deg, Isogai case A, 129x51: the root loci of the Arnoldi-Ritz models with 37
     and 181 states (shift tuned to the flutter frequency, core.case) and V-g from the direct response (a second
     method on the full-order aerodynamics) give the same flutter u_bar within 0.5%. Measured (benchmarks/flutter.py
-    agreement): 37 states +0.020% / +0.049%, 181 states 0.000% (M = 0.75 / 0.8); about the paper's fixed shift
-    0.5 + 0.5j the 37-state model is +0.36% / -8.7% off."""
+    agreement): 37 states -0.006% / +0.008%, 181 states 0.000% (M = 0.75 / 0.8); about the paper's fixed shift
+    0.5 + 0.5j the 37-state model is +3.46% / -2.05% off."""
     c37 = run_case("naca64a010", mach, 1.0, states=37)
     c181 = run_case("naca64a010", mach, 1.0, states=181)
     vd = vg_from_direct(c181.ops, c181.section, np.linspace(0.05, 1.0, 20))
