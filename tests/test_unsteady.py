@@ -166,12 +166,31 @@ OMEGAS = np.array([0.1, 0.2, 0.5, 0.7, 1.0, 1.5, 2.0])
 
 
 @pytest.fixture(scope="module")
-def naca0006_m01():
+def naca0006_m01_ops():
     """NACA 0006 with its sharp (closed) trailing edge, the potential-flow model the Kutta condition is made for;
     the standard open edge has a base 0.13% of the chord thick, around which the potential flow turns."""
     f = steady.solve_steady(make_ogrid(load_airfoil("naca0006-closed")), 0.1, 0.0)
-    ops = unsteady.linearise(f, 0.25)
-    return unsteady.frequency_response(ops, OMEGAS)
+    return unsteady.linearise(f, 0.25)
+
+
+@pytest.fixture(scope="module")
+def naca0006_m01(naca0006_m01_ops):
+    return unsteady.frequency_response(naca0006_m01_ops, OMEGAS)
+
+
+def test_theodorsen_low_frequency_branch(naca0006_m01_ops):
+    """The approach to the steady lift, 0 < omega <= 0.05: Theodorsen's C(k) has a logarithmic branch point at
+    k = 0 (the wake), which a finite model can only follow with a string of poles accumulating towards lam = 0
+    (benchmarks/rom.py: the eigenvalues -0.0061, -0.0077 +- 0.0048j, -0.0119 +- 0.0119j, ...). Normalised by its
+    steady value (which removes the thickness factor), the pitch c_l follows Theodorsen's within 0.5% of c_l(0) up
+    to omega 0.01 and 1.5% up to 0.05 (measured 0.1%, 0.1%, 0.3%, 0.6%, 1.05% at 0.002, 0.005, 0.01, 0.02, 0.05)."""
+    w = np.array([0.0, 0.002, 0.005, 0.01, 0.02, 0.05])
+    cl = unsteady.frequency_response(naca0006_m01_ops, w)["pitch"].cl
+    th = references.theodorsen_coefficients(np.where(w > 0, w, 1e-9), 0.25)["cl_alpha"]
+    err = np.abs(cl / cl[0] - th / th[0])
+    assert np.all(err[w <= 0.01] <= 0.005), err
+    assert np.all(err <= 0.015), err
+    assert abs(cl[0].imag) <= 1e-9 * abs(cl[0])  # the steady response is real
 
 
 def test_theodorsen_naca0006_lift(naca0006_m01):
