@@ -24,7 +24,8 @@ both loads).
 Errors, per frequency, load and motion: |y_rom - y| / max(|y(w)|, 0.1 max over 0..2 of |y|): relative, except where
 the coefficient nearly vanishes (c_l of plunge at w = 0 is 0; c_m of pitch passes near zero), where it is relative to
 a tenth of its largest value in the band.
-The acceptance limits (issue 4): ROM1 2 % on 0..1, ROM2 2 % on 0..2, Arnoldi 37 2 % and 73 0.5 % on 0..2.
+The acceptance limits (issue 4): ROM1 2 % on 0..1, ROM2 2 % on 0..2, Arnoldi 37 2 % and 73 0.5 % on 0..2, applied
+to c_l and c_m of both motions; the lift alone is printed too (the paper's Figs. 7 and 8 compare only c_l).
 """
 from __future__ import annotations
 
@@ -120,9 +121,11 @@ def main(argv=None) -> int:
             E = errors(rom.coefficients(OMEGA), Y)
             valid = OMEGA <= wmax + 1e-12
             emax = float(E[valid].max())
+            emax_cl = float(E[valid][:, 0].max())  # lift only: what the paper's Figs. 7 and 8 compare
             info = {"name": name, "method": method, "states": rom.states, "build_seconds": rom.build_seconds,
                     "ratio": rom.build_seconds / t_direct, "eval_1000_ms": 1e3 * t_eval, "w_max": wmax,
-                    "limit": limit, "max_error": emax, "passes": emax <= limit,
+                    "limit": limit, "max_error": emax, "passes": emax <= limit, "max_error_cl": emax_cl,
+                    "passes_cl": emax_cl <= limit,
                     "errors": E.tolist(), "warnings": [str(w.message) for w in caught]}
             if rom.spectrum is not None:
                 sp_ = rom.spectrum
@@ -137,7 +140,8 @@ def main(argv=None) -> int:
                      f"{info['max_residual']:.1e}" if rom.spectrum is not None else "")
             print(f"{name:<11} states {rom.states:>4}  build {rom.build_seconds:7.2f} s = {info['ratio']:6.1f} x direct "
                   f"(paper {PAPER_RATIO.get(name, '-')})  eval 1000 w {info['eval_1000_ms']:6.2f} ms  max error "
-                  f"0..{wmax:g} {emax:.2e} (limit {limit:g}: {'ok' if info['passes'] else 'FAIL'}){extra}",
+                  f"0..{wmax:g} {emax:.2e} (limit {limit:g}: {'ok' if info['passes'] else 'FAIL'}; c_l alone "
+                  f"{emax_cl:.2e}: {'ok' if info['passes_cl'] else 'FAIL'}){extra}",
                   flush=True)
             for w in caught:
                 print(f"    warning: {w.message}", flush=True)
