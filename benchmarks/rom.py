@@ -61,7 +61,7 @@ MODELS = [  # name, method, options, validity (w max), acceptance limit
     ("Arnoldi 73", "arnoldi", {"states": 73, "shift": 0.5 + 0.5j}, 2.0, 0.005),
 ]
 EXTRA = [(f"Arnoldi {k}", "arnoldi", {"states": k, "shift": 0.5 + 0.5j}, 2.0, 0.005) for k in (150, 300, 600)]
-FLOOR = 0.1
+FLOOR = aero_rom.ERROR_FLOOR
 TABLE_OMEGA = np.round(np.arange(0.0, 2.01, 0.2), 10)
 
 
@@ -78,9 +78,9 @@ def direct(ops):
 
 
 def errors(Yr, Y):
-    """(F, 2, 2): |y_rom - y| / max(|y(w)|, FLOOR max over the band |y|), per load and motion (module docstring)."""
-    A = np.abs(Y)
-    return np.abs(Yr - Y) / np.maximum(A, FLOOR * A.max(axis=0))
+    """(F, 2, 2): |y_rom - y| / max(|y(w)|, FLOOR max over the band |y|), per load and motion (module docstring;
+    core.aero_rom.relative_errors, the measure of ``eigenfoil response --check``)."""
+    return aero_rom.relative_errors(Yr, Y, FLOOR)
 
 
 def main(argv=None) -> int:

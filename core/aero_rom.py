@@ -33,11 +33,12 @@ import numpy as np
 
 from .eigenmodes import Box, Circle, Count, QuadraticPencil, Spectrum, box, circle, count, eigenmodes
 from .rom import FrequencyModel, arnoldi_rom, eigenmode_rom, error_factor
-from .unsteady import FrequencyResponse, LinearOperators, check_frequencies
+from .unsteady import FrequencyResponse, LinearOperators, check_frequencies, frequency_response
 
 __all__ = ["MOTIONS", "OUTPUTS", "METHODS", "AeroROM", "RomResponse", "ROMWarning", "KrylovWarning", "ValidityWarning", "rom_inputs", "pencil",
            "spectrum", "arnoldi", "eigen", "build", "parse_region", "DEFAULT_SHIFT", "DEFAULT_STATES",
-           "DEFAULT_REGION", "DEFAULT_CORRECTIONS", "RESIDUAL_WARN"]
+           "DEFAULT_REGION", "DEFAULT_CORRECTIONS", "RESIDUAL_WARN", "ERROR_FLOOR", "RomCheck", "check", "check_points",
+           "relative_errors"]
 
 MOTIONS = ("plunge", "pitch")
 OUTPUTS = ("cl", "cm")
@@ -50,6 +51,7 @@ DEFAULT_SHIFT = 0.5 + 0.5j  # Arnoldi-Ritz, as in the paper
 DEFAULT_STATES = 121
 DEFAULT_REGION = circle(0.0, 0.5, 0.8)  # the paper's ROM1 (valid for 0 <= omega_bar <= 1)
 DEFAULT_CORRECTIONS = 5
+ERROR_FLOOR = 0.1  # of relative_errors: where a coefficient nearly vanishes, relative to this share of its largest value
 RESIDUAL_WARN = 1e-8  # relative residual (normwise backward error) above which an eigenpair is reported
 #: First Krylov request of an eigenmode model: one per K0_UNKNOWNS unknowns (at least 24). Only a first guess (the
 #: request grows until the region is complete), but every extra round repeats the work: ROM1 at 129x51 (N = 6601)
@@ -126,19 +128,75 @@ def spectrum(ops: LinearOperators, region, shift=None, left: bool = True, **kwar
     return spec
 
 
+def relative_errors(y_rom, y, floor: float = ERROR_FLOOR) -> np.ndarray:
+    """|y_rom - y| / max(|y|, floor * max over the frequencies (axis 0) of |y|), elementwise.
+
+    Relative, except where a coefficient nearly vanishes (c_l of plunge at omega 0, c_m of pitch about c/4 at low
+    frequency): there it is relative to ``floor`` times its largest value among the frequencies given. The measure of
+    benchmarks/rom.py and of ``check``."""
+    y_rom, y = np.asarray(y_rom), np.asarray(y)
+    A = np.abs(y)
+    return np.abs(y_rom - y) / np.maximum(A, floor * A.max(axis=0, keepdims=True))
+
+
+def check_points(omega, k: int) -> np.ndarray:
+    """``k`` of the distinct frequencies omega, evenly spread by index, both ends included (all of them if fewer)."""
+    w = np.unique(check_frequencies(omega))
+    k = int(k)
+    if k < 1:
+        raise ValueError(f"the number of check frequencies must be >= 1, got {k}")
+    if k >= w.size:
+        return w
+    return w[np.unique(np.round(np.linspace(0, w.size - 1, k)).astype(int))]
+
+
+@dataclass(frozen=True, eq=False)
+class RomCheck:
+    """A reduced-order model against the direct solution of (7) at some frequencies, for one motion: the errors of
+    c_l and c_m per frequency (``relative_errors``, floor relative to the largest |value| among these frequencies)."""
+
+    motion: str
+    omega: np.ndarray
+    cl_error: np.ndarray
+    cm_error: np.ndarray
+    seconds: float  # of the direct solves
+
+    @property
+    def max_error(self) -> float:
+        return float(max(self.cl_error.max(), self.cm_error.max()))
+
+    def to_json(self) -> dict:
+        return {"omega": self.omega.tolist(), "cl_error": self.cl_error.tolist(), "cm_error": self.cm_error.tolist(),
+                "max_error": self.max_error, "floor": ERROR_FLOOR, "seconds": self.seconds}
+
+
+def check(rom: "AeroROM", ops: LinearOperators, omega, motion: str) -> RomCheck:
+    """Solve (7) directly at the frequencies omega (one sparse LU each) and compare the model's c_l and c_m there."""
+    w = check_frequencies(omega)
+    t0 = time.perf_counter()
+    ref = frequency_response(ops, w, motions=(motion,))[motion]
+    seconds = time.perf_counter() - t0
+    y = rom.coefficients(w)[:, :, MOTIONS.index(motion)]
+    E = relative_errors(y, np.stack([ref.cl, ref.cm], 1))
+    return RomCheck(motion, w, E[:, 0], E[:, 1], seconds)
+
+
 @dataclass(frozen=True)
 class RomResponse(FrequencyResponse):
-    """A FrequencyResponse from a reduced-order model; its JSON adds build_seconds, states (the model size) and the
-    shift [re, im]."""
+    """A FrequencyResponse from a reduced-order model; its JSON adds build_seconds, states (the model size), the
+    shift [re, im] and, when the model was checked, ``check`` (RomCheck.to_json)."""
 
     build_seconds: float = 0.0
     n_states: int = 0
     shift: complex = 0j
+    check: RomCheck | None = None
 
     def to_json(self) -> dict:
         out = super().to_json()
         out.update(build_seconds=self.build_seconds, states=self.n_states,
                    shift=[float(self.shift.real), float(self.shift.imag)])
+        if self.check is not None:
+            out["check"] = self.check.to_json()
         return out
 
 

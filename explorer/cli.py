@@ -388,6 +388,15 @@ def format_response(r: dict) -> str:
         cl, cm = _complex(cl), _complex(cm)
         row = (w, cl.real, cl.imag, abs(cl), math.degrees(math.atan2(cl.imag, cl.real)), cm.real, cm.imag)
         lines.append(" ".join(_num(v, ">10.2f" if k == 4 else ">10.4f") for k, v in enumerate(row)))
+    c = r.get("check")
+    if c:
+        k = len(c["omega"])
+        lines += ["", f"check     the model against direct solutions at {k} frequenc{'y' if k == 1 else 'ies'} "
+                  f"({c['seconds']:.2f} s): max error {100 * c['max_error']:.3g}%",
+                  f"          |y_rom - y| / max(|y|, {c['floor']:g} max |y|), per frequency:",
+                  f"{'omega':>10} {'c_l error':>10} {'c_m error':>10}", " ".join("-" * 10 for _ in range(3))]
+        for w, el, em in zip(c["omega"], c["cl_error"], c["cm_error"]):
+            lines.append(f"{_num(w, '>10.4f')} {100 * el:>9.3g}% {100 * em:>9.3g}%")
     return "\n".join(lines)
 
 

@@ -10,8 +10,10 @@
   (of the eigenvalues found), seconds (the Krylov iteration, LU included), and the case.
 * ``eigenfoil response ... --method eigen [--shift RE,IM] [--corrections NC] [--circle ..|--box ..]`` (default
   region: the circle 0,0.5,0.8 of the paper's ROM1, Nc = 5) and ``--method arnoldi [--shift RE,IM] [--states K]``
-  (default s = 0.5+0.5j, K = 73): the response from a reduced-order model (core.aero_rom), in the JSON of the
-  direct method plus build_seconds, states and shift.
+  (default s = 0.5+0.5j, K = 121): the response from a reduced-order model (core.aero_rom), in the JSON of the
+  direct method plus build_seconds, states and shift. ``--check K`` also solves (7) directly at K of the requested
+  frequencies (evenly spread, both ends) and reports the model's errors there (JSON ``check``: omega, cl_error,
+  cm_error, max_error, floor, seconds; core.aero_rom.check).
 
 Negative numbers after an option need '=': ``--box=-1,0,-0.5,2.5``, ``--shift=-0.2,1``.
 A Krylov iteration that does not complete its region prints one ``eigenfoil: warning: ...`` line on stderr naming
@@ -30,9 +32,9 @@ MAX_STATES = 2000
 MAX_CORRECTIONS = 10
 MAX_COUNT = 2000
 
-ROM_OPTIONS = ("shift", "states", "corrections", "circle", "box")
+ROM_OPTIONS = ("shift", "states", "corrections", "circle", "box", "check")
 OPTION_METHODS = {"shift": ("eigen", "arnoldi"), "states": ("arnoldi",), "corrections": ("eigen",),
-                  "circle": ("eigen",), "box": ("eigen",)}
+                  "circle": ("eigen",), "box": ("eigen",), "check": ("eigen", "arnoldi")}
 
 
 def _cli():
@@ -130,10 +132,13 @@ def add_response_options(rs: argparse.ArgumentParser, methods) -> None:
                     help="direct (one sparse LU per frequency, the default), eigen (eigenmodes in a region plus "
                     "static corrections) or arnoldi (block Arnoldi-Ritz)")
     _add_shift_argument(rs, "eigen: the region's centre; arnoldi: 0.5,0.5")
-    rs.add_argument("--states", type=int, metavar="K", help="arnoldi: number of states, >= 1 (default 73)")
+    rs.add_argument("--states", type=int, metavar="K", help="arnoldi: number of states, >= 1 (default 121)")
     rs.add_argument("--corrections", type=int, metavar="NC",
                     help=f"eigen: number of static corrections, 0..{MAX_CORRECTIONS} (default 5)")
     _add_region_arguments(rs, required=False, with_count=False)
+    rs.add_argument("--check", type=int, metavar="K",
+                    help="eigen, arnoldi: also solve directly at K of the frequencies (evenly spread, both ends "
+                    "included) and print the model's errors there")
 
 
 def response_options(args: argparse.Namespace) -> dict:
@@ -147,17 +152,20 @@ def response_options(args: argparse.Namespace) -> dict:
             raise err(f"argument --{name}: only with --method {' or '.join(OPTION_METHODS[name])}")
     if method == "direct":
         return {}
+    check = getattr(args, "check", None)
+    if check is not None and check < 1:
+        raise err(f"argument --check: must be >= 1 (a number of frequencies), got {check}")
     shift = parse_shift(args.shift)
     if method == "arnoldi":
         states = aero_rom.DEFAULT_STATES if args.states is None else args.states
         if not 1 <= states <= MAX_STATES:
             raise err(f"argument --states: must be between 1 and {MAX_STATES}, got {states}")
-        return {"states": states, "shift": aero_rom.DEFAULT_SHIFT if shift is None else shift}
+        return {"states": states, "shift": aero_rom.DEFAULT_SHIFT if shift is None else shift, "check": check}
     nc = aero_rom.DEFAULT_CORRECTIONS if args.corrections is None else args.corrections
     if not 0 <= nc <= MAX_CORRECTIONS:
         raise err(f"argument --corrections: must be between 0 and {MAX_CORRECTIONS}, got {nc}")
     region = parse_region(args) or aero_rom.DEFAULT_REGION
-    return {"region": region, "shift": shift, "corrections": nc}
+    return {"region": region, "shift": shift, "corrections": nc, "check": check}
 
 
 @contextmanager
@@ -183,12 +191,18 @@ def warnings_to(stderr):
                 warnings.showwarning(w.message, w.category, w.filename, w.lineno)
 
 
-def rom_response(ops, omega, motion: str, progress, method: str, **options):
-    """RESPONSE_METHODS entry: build the model of ``method`` (core.aero_rom.build) and evaluate it at omega."""
+def rom_response(ops, omega, motion: str, progress, method: str, check: int | None = None, **options):
+    """RESPONSE_METHODS entry: build the model of ``method`` (core.aero_rom.build) and evaluate it at omega; with
+    ``check`` (a number of frequencies), compare it with direct solutions at that many of them (the response's
+    ``check``)."""
+    import dataclasses
+
     from core import aero_rom
 
     rom = aero_rom.build(ops, method, **options)  # ROMWarnings: the caller shows them (warnings_to)
     r = rom.response(omega, motions=(motion,))[motion]
+    if check:
+        r = dataclasses.replace(r, check=aero_rom.check(rom, ops, aero_rom.check_points(omega, check), motion))
     if progress is not None:
         progress(len(r.omega), len(r.omega))
     return r

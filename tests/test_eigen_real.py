@@ -249,6 +249,47 @@ def test_cli_response_methods_equal_the_api(ops, method, extra, n_states):
     np.testing.assert_allclose(cm, y.cm, rtol=1e-9, atol=1e-12)
 
 
+def test_check_against_the_direct_solution(ops, direct):
+    """core.aero_rom.check solves (7) directly where it checks; its errors equal those computed here from the
+    fixture's direct solution (a separate frequency_response call), relative except below a tenth of the largest
+    |value|. A small model is far off (> 1%), a large one exact (< 1e-9)."""
+    w = aero_rom.check_points(W, 5)
+    np.testing.assert_array_equal(w, W[[0, 5, 10, 15, 20]])  # evenly spread by index, both ends
+    idx = [int(np.argmin(np.abs(W - x))) for x in w]
+    for states in (4, 400):
+        rom = aero_rom.arnoldi(ops, states, 0.5 + 0.5j)
+        Y = rom.coefficients(w)
+        for k, motion in enumerate(aero_rom.MOTIONS):
+            c = aero_rom.check(rom, ops, w, motion)
+            ref = direct[idx, :, k]
+            A = np.abs(ref)
+            expected = np.abs(Y[:, :, k] - ref) / np.maximum(A, 0.1 * A.max(axis=0))
+            np.testing.assert_allclose(c.cl_error, expected[:, 0], rtol=1e-6, atol=1e-12)
+            np.testing.assert_allclose(c.cm_error, expected[:, 1], rtol=1e-6, atol=1e-12)
+            assert (c.max_error > 0.01) if states == 4 else (c.max_error < 1e-9), (states, motion, c.max_error)
+    assert list(aero_rom.check_points([0.0, 1.0, 1.0, 2.0], 9)) == [0.0, 1.0, 2.0]  # fewer distinct than asked
+    with pytest.raises(ValueError, match=">= 1"):
+        aero_rom.check_points(W, 0)
+
+
+def test_cli_response_check(ops, direct):
+    """--check K: the JSON's check equals core.aero_rom.check, and the table shows it; --check with the direct
+    method, or below 1, is bad input."""
+    code, out, err = run(["response", *CASE, "--motion", "pitch", "--omega", "0:2:21", "--method", "arnoldi",
+                          "--states", "12", "--check", "3", "--json"])
+    assert code == 0 and err == "", err
+    c = json.loads(out)["check"]
+    assert c["omega"] == [0.0, 1.0, 2.0] and c["floor"] == 0.1 and c["seconds"] > 0
+    ref = aero_rom.check(aero_rom.arnoldi(ops, 12, 0.5 + 0.5j), ops, [0.0, 1.0, 2.0], "pitch")
+    np.testing.assert_allclose(c["cl_error"], ref.cl_error, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(c["cm_error"], ref.cm_error, rtol=1e-9, atol=1e-15)
+    assert c["max_error"] == pytest.approx(ref.max_error, rel=1e-9)
+    code, out, err = run(["response", *CASE, "--motion", "pitch", "--omega", "0:2:21", "--method", "arnoldi",
+                          "--states", "12", "--check", "3"])
+    assert code == 0 and err == "", err
+    assert f"max error {100 * ref.max_error:.3g}%" in out and "c_l error" in out
+
+
 @pytest.fixture
 def no_heavy_work(monkeypatch):
     """Bad input must be rejected before the steady solve or the linearisation."""
@@ -282,6 +323,9 @@ RESP = ["response", *CASE, "--motion", "pitch", "--omega", "0:1:3"]
     ([*RESP, "--method", "eigen", "--corrections", "-1"], "--corrections: must be between 0"),
     ([*RESP, "--method", "eigen", "--circle", "0,0,-2"], "--circle: the circle is empty"),
     ([*RESP, "--shift", "0,1"], "--shift: only with --method eigen or arnoldi"),
+    ([*RESP, "--check", "2"], "--check: only with --method eigen or arnoldi"),
+    ([*RESP, "--method", "arnoldi", "--check", "0"], "--check: must be >= 1"),
+    ([*RESP, "--method", "eigen", "--check", "many"], "--check: invalid int value"),
     ([*RESP, "--method", "pod"], "invalid choice"),
 ])
 def test_bad_input_is_one_line_exit_2(no_heavy_work, argv, words):
@@ -330,3 +374,12 @@ def test_cli_warns_outside_the_range_of_validity():
     assert "omega 1.5..2" in err and err.count("\n") == 1
     code, out, err = run(["response", *CASE, "--motion", "pitch", "--omega", "0:1:5", "--method", "eigen", "--json"])
     assert code == 0 and err == ""
+
+
+def test_response_help_states_the_defaults(capsys):
+    """The help text quotes the defaults the code uses (core.aero_rom)."""
+    code, out, err = run(["response", "--help"])
+    text = " ".join((out + capsys.readouterr().out).split())
+    assert code == 0, err
+    assert f"number of states, >= 1 (default {aero_rom.DEFAULT_STATES})" in text
+    assert f"static corrections, 0..10 (default {aero_rom.DEFAULT_CORRECTIONS})" in text
