@@ -132,11 +132,12 @@ def relative_errors(y_rom, y, floor: float = ERROR_FLOOR) -> np.ndarray:
     """|y_rom - y| / max(|y|, floor * max over the frequencies (axis 0) of |y|), elementwise.
 
     Relative, except where a coefficient nearly vanishes (c_l of plunge at omega 0, c_m of pitch about c/4 at low
-    frequency): there it is relative to ``floor`` times its largest value among the frequencies given. The measure of
-    benchmarks/rom.py and of ``check``."""
+    frequency): there it is relative to ``floor`` times its largest value among the frequencies given. Absolute where
+    that is zero too (c_l of plunge checked at omega 0 alone). The measure of benchmarks/rom.py and of ``check``."""
     y_rom, y = np.asarray(y_rom), np.asarray(y)
     A = np.abs(y)
-    return np.abs(y_rom - y) / np.maximum(A, floor * A.max(axis=0, keepdims=True))
+    den = np.maximum(A, floor * A.max(axis=0, keepdims=True))
+    return np.abs(y_rom - y) / np.where(den > 0, den, 1.0)
 
 
 def check_points(omega, k: int) -> np.ndarray:
