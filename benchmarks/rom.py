@@ -77,12 +77,6 @@ def direct(ops):
     return Y, statistics.median(times)
 
 
-def errors(Yr, Y):
-    """(F, 2, 2): |y_rom - y| / max(|y(w)|, FLOOR max over the band |y|), per load and motion (module docstring;
-    core.aero_rom.relative_errors, the measure of ``eigenfoil response --check``)."""
-    return aero_rom.relative_errors(Yr, Y, FLOOR)
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--airfoil", default="naca64a010")
@@ -118,7 +112,7 @@ def main(argv=None) -> int:
                 warnings.simplefilter("always", aero_rom.KrylovWarning)
                 rom = aero_rom.build(ops, method, **opts)
             t_eval = statistics.median(_timed(lambda: rom.model.outputs(EVAL)) for _ in range(EVAL_REPEATS))
-            E = errors(rom.coefficients(OMEGA), Y)
+            E = aero_rom.relative_errors(rom.coefficients(OMEGA), Y, FLOOR)  # (F, 2, 2), as --check
             valid = OMEGA <= wmax + 1e-12
             emax = float(E[valid].max())
             emax_cl = float(E[valid][:, 0].max())  # lift only: what the paper's Figs. 7 and 8 compare
