@@ -191,6 +191,7 @@ class RomResponse(FrequencyResponse):
     n_states: int = 0
     shift: complex = 0j
     check: RomCheck | None = None
+    model: FrequencyModel | None = field(default=None, repr=False, compare=False)  # the model evaluated (not in JSON)
 
     def to_json(self) -> dict:
         out = super().to_json()
@@ -249,7 +250,8 @@ class AeroROM:
         y = self.model.outputs(w)
         sec = time.perf_counter() - t0
         return {m: RomResponse(m, self.axis, w, y[:, 0, i], y[:, 1, i], self.method, sec,
-                               build_seconds=self.build_seconds, n_states=self.states, shift=self.shift)
+                               build_seconds=self.build_seconds, n_states=self.states, shift=self.shift,
+                               model=self.model)
                 for m, i in zip(motions, idx)}
 
 

@@ -42,6 +42,8 @@ from typing import Any, Callable
 
 import numpy as np
 
+from explorer.cli import atomic_write
+
 log = logging.getLogger("eigenfoil.explorer")
 
 MOTIONS = ("plunge", "pitch")
@@ -1289,10 +1291,10 @@ class Explorer:
         scene = trimesh.Scene()
         for name, m in meshes.items():
             scene.add_geometry(m, node_name=name, geom_name=name)
-        out["glb"] = _atomic_write(folder / f"{stem}.glb", scene.export(file_type="glb"))
+        out["glb"] = atomic_write(folder / f"{stem}.glb", scene.export(file_type="glb"))
         for name, m in meshes.items():
-            out[f"ply_{name}"] = _atomic_write(folder / f"{stem}-{name}.ply", m.export(file_type="ply"))
-        out["state"] = _atomic_write(folder / f"{stem}.json", json.dumps(self.state_dict(), indent=1,
+            out[f"ply_{name}"] = atomic_write(folder / f"{stem}-{name}.ply", m.export(file_type="ply"))
+        out["state"] = atomic_write(folder / f"{stem}.json", json.dumps(self.state_dict(), indent=1,
                                                                           default=_json_default).encode())
         rec = self._record(folder / f"{stem}.rrd")
         if rec is not None:
@@ -1349,13 +1351,6 @@ class Explorer:
                 "y_direct_pitch_cl": [[c.real, c.imag] for c in an.y_direct[:, 0, 1]],
                 "y_model_pitch_cl": [[c.real, c.imag] for c in view.y_model_at_direct[:, 0, 1]],
                 "poles": [[c.real, c.imag] for c in view.poles]}
-
-
-def _atomic_write(path: Path, data: bytes) -> Path:
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_bytes(data)
-    tmp.replace(path)
-    return path
 
 
 def listening_addresses(port: int) -> list[str]:

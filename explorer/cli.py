@@ -67,6 +67,20 @@ class _Parser(argparse.ArgumentParser):
         raise InputError(f"{message} (see '{self.prog} --help')")
 
 
+def atomic_write(path: Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` through a temporary file in the same folder, renamed over it: a crash or an error
+    leaves no half-written file."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".part")
+    try:
+        tmp.write_bytes(data)
+        tmp.replace(path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
 def _version() -> str:
     try:
         from importlib.metadata import version
@@ -388,6 +402,9 @@ def format_response(r: dict) -> str:
         cl, cm = _complex(cl), _complex(cm)
         row = (w, cl.real, cl.imag, abs(cl), math.degrees(math.atan2(cl.imag, cl.real)), cm.real, cm.imag)
         lines.append(" ".join(_num(v, ">10.2f" if k == 4 else ">10.4f") for k, v in enumerate(row)))
+    if r.get("saved_model"):
+        lines += ["", f"model     saved to {r['saved_model']} ({r['states']} states; "
+                  "core.rom.load_model reads it)"]
     c = r.get("check")
     if c:
         k = len(c["omega"])
@@ -478,6 +495,8 @@ def cmd_response(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
         "steady_seconds": flow.seconds, "linearise_seconds": ops.seconds, "n_unknowns": ops.size,
         "grid": list(flow.grid.shape), "radius": flow.grid.radius,
     })
+    if options.get("save_model") is not None:
+        result["saved_model"] = str(rom_cli.save_model(options["save_model"], response, result, _version()))
     if args.json:
         stdout.write(json.dumps(result, allow_nan=False) + "\n")
     else:

@@ -32,9 +32,10 @@ MAX_STATES = 2000
 MAX_CORRECTIONS = 10
 MAX_COUNT = 2000
 
-ROM_OPTIONS = ("shift", "states", "corrections", "circle", "box", "check")
+ROM_OPTIONS = ("shift", "states", "corrections", "circle", "box", "check", "save_model")
 OPTION_METHODS = {"shift": ("eigen", "arnoldi"), "states": ("arnoldi",), "corrections": ("eigen",),
-                  "circle": ("eigen",), "box": ("eigen",), "check": ("eigen", "arnoldi")}
+                  "circle": ("eigen",), "box": ("eigen",), "check": ("eigen", "arnoldi"),
+                  "save_model": ("eigen", "arnoldi")}
 
 
 def _cli():
@@ -139,6 +140,9 @@ def add_response_options(rs: argparse.ArgumentParser, methods) -> None:
     rs.add_argument("--check", type=int, metavar="K",
                     help="eigen, arnoldi: also solve directly at K of the frequencies (evenly spread, both ends "
                     "included) and print the model's errors there")
+    rs.add_argument("--save-model", metavar="FILE.npz",
+                    help="eigen, arnoldi: write the reduced matrices (A, E, B, C, D, shift, the case and the "
+                    "conventions) to an .npz file; core.rom.load_model reads it back")
 
 
 def response_options(args: argparse.Namespace) -> dict:
@@ -149,23 +153,25 @@ def response_options(args: argparse.Namespace) -> dict:
     method = args.method
     for name in ROM_OPTIONS:
         if getattr(args, name, None) is not None and method not in OPTION_METHODS[name]:
-            raise err(f"argument --{name}: only with --method {' or '.join(OPTION_METHODS[name])}")
+            raise err(f"argument --{name.replace('_', '-')}: only with --method {' or '.join(OPTION_METHODS[name])}")
     if method == "direct":
         return {}
     check = getattr(args, "check", None)
     if check is not None and check < 1:
         raise err(f"argument --check: must be >= 1 (a number of frequencies), got {check}")
+    save = None if getattr(args, "save_model", None) is None else _model_path(args.save_model)
     shift = parse_shift(args.shift)
     if method == "arnoldi":
         states = aero_rom.DEFAULT_STATES if args.states is None else args.states
         if not 1 <= states <= MAX_STATES:
             raise err(f"argument --states: must be between 1 and {MAX_STATES}, got {states}")
-        return {"states": states, "shift": aero_rom.DEFAULT_SHIFT if shift is None else shift, "check": check}
+        return {"states": states, "shift": aero_rom.DEFAULT_SHIFT if shift is None else shift, "check": check,
+                "save_model": save}
     nc = aero_rom.DEFAULT_CORRECTIONS if args.corrections is None else args.corrections
     if not 0 <= nc <= MAX_CORRECTIONS:
         raise err(f"argument --corrections: must be between 0 and {MAX_CORRECTIONS}, got {nc}")
     region = parse_region(args) or aero_rom.DEFAULT_REGION
-    return {"region": region, "shift": shift, "corrections": nc, "check": check}
+    return {"region": region, "shift": shift, "corrections": nc, "check": check, "save_model": save}
 
 
 @contextmanager
@@ -191,7 +197,40 @@ def warnings_to(stderr):
                 warnings.showwarning(w.message, w.category, w.filename, w.lineno)
 
 
-def rom_response(ops, omega, motion: str, progress, method: str, check: int | None = None, **options):
+def _model_path(spec: str):
+    """The --save-model path, checked before any work: a .npz file name in an existing folder."""
+    from pathlib import Path
+
+    err = _cli().InputError
+    path = Path(spec)
+    if path.suffix != ".npz":
+        raise err(f"argument --save-model: the file name must end in .npz, got {spec!r}")
+    if path.is_dir():
+        raise err(f"argument --save-model: {spec!r} is a directory")
+    if not path.parent.is_dir():
+        raise err(f"argument --save-model: folder {str(path.parent)!r} does not exist")
+    return path
+
+
+MODEL_CONVENTIONS = (
+    "inputs h: plunge h/c positive down, pitch alpha in radians nose-up about the axis; outputs y: c_l positive up, "
+    "c_m positive nose-up about the axis (reference length c); per unit motion; lam = j w the Laplace variable of "
+    "chord-based time t V / c")
+
+
+def save_model(path, response, result: dict, version: str):
+    """Write the model behind ``response`` (a RomResponse) with the case of ``result`` (the response's JSON) to
+    ``path`` atomically (core.rom.model_bytes)."""
+    from core.rom import model_bytes
+
+    meta = {key: result[key] for key in ("airfoil", "mach", "alpha", "axis", "grid", "radius", "n_unknowns",
+                                         "method", "states", "shift", "build_seconds")}
+    meta.update(conventions=MODEL_CONVENTIONS, eigenfoil=version)
+    return _cli().atomic_write(path, model_bytes(response.model, meta))
+
+
+def rom_response(ops, omega, motion: str, progress, method: str, check: int | None = None, save_model=None,
+                 **options):
     """RESPONSE_METHODS entry: build the model of ``method`` (core.aero_rom.build) and evaluate it at omega; with
     ``check`` (a number of frequencies), compare it with direct solutions at that many of them (the response's
     ``check``)."""

@@ -326,6 +326,9 @@ RESP = ["response", *CASE, "--motion", "pitch", "--omega", "0:1:3"]
     ([*RESP, "--check", "2"], "--check: only with --method eigen or arnoldi"),
     ([*RESP, "--method", "arnoldi", "--check", "0"], "--check: must be >= 1"),
     ([*RESP, "--method", "eigen", "--check", "many"], "--check: invalid int value"),
+    ([*RESP, "--save-model", "m.npz"], "--save-model: only with --method eigen or arnoldi"),
+    ([*RESP, "--method", "arnoldi", "--save-model", "m.txt"], "--save-model: the file name must end in .npz"),
+    ([*RESP, "--method", "eigen", "--save-model", "no/such/folder/m.npz"], "--save-model: folder 'no/such/folder'"),
     ([*RESP, "--method", "pod"], "invalid choice"),
 ])
 def test_bad_input_is_one_line_exit_2(no_heavy_work, argv, words):
@@ -374,6 +377,55 @@ def test_cli_warns_outside_the_range_of_validity():
     assert "omega 1.5..2" in err and err.count("\n") == 1
     code, out, err = run(["response", *CASE, "--motion", "pitch", "--omega", "0:1:5", "--method", "eigen", "--json"])
     assert code == 0 and err == ""
+
+
+def test_saved_model_evaluated_from_its_arrays_equals_the_direct_solution(ops, direct, tmp_path):
+    """core.rom.model_bytes / load_model: the .npz file holds plain arrays whose stated equations (FILE_EQUATIONS),
+    evaluated here by dense solves straight from the file, reproduce the direct solution of (7) for an exact model
+    (400 states on this grid: within 1e-8); load_model gives back the same model, and an eigenmode model (two
+    blocks) survives the round trip."""
+    from core.rom import load_model, model_bytes
+    from core.rom.model import FILE_EQUATIONS, FILE_FORMAT
+
+    rom = aero_rom.arnoldi(ops, 400, 0.5 + 0.5j)
+    path = tmp_path / "m.npz"
+    path.write_bytes(model_bytes(rom.model, {"mach": MACH}))
+    with np.load(path, allow_pickle=False) as f:
+        assert str(f["format"]) == FILE_FORMAT and str(f["equations"]) == FILE_EQUATIONS
+        assert list(f["input_names"]) == list(aero_rom.MOTIONS) and list(f["output_names"]) == list(aero_rom.OUTPUTS)
+        A, E, B, C, D, s = f["A"], f["E"], f["B"], f["C"], f["D"], complex(f["shift"])
+    Y = np.empty_like(direct)
+    for i, w in enumerate(W):
+        z = np.linalg.solve(A - (1j * w - s) * E, B[0] + 1j * w * B[1] + w**2 * B[2])
+        Y[i] = C @ z + D[0] + 1j * w * D[1] + w**2 * D[2]
+    assert rel_err(Y, direct).max() < 1e-8
+    for r in (rom, aero_rom.eigen(ops, region=ROM1)):
+        path.write_bytes(model_bytes(r.model, {"mach": MACH}))
+        m, meta = load_model(path)
+        assert meta == {"mach": MACH} and m.blocks == r.model.blocks and m.kind == r.model.kind
+        np.testing.assert_allclose(m.outputs(W), r.model.outputs(W), rtol=0, atol=1e-12 * np.abs(direct).max())
+    with pytest.raises(ValueError, match="not an eigenfoil model file"):
+        np.savez(tmp_path / "other.npz", A=np.eye(2))
+        load_model(tmp_path / "other.npz")
+
+
+def test_cli_response_save_model(tmp_path):
+    """--save-model FILE.npz writes the model the response came from, with the case; its outputs at the requested
+    frequencies are the printed ones."""
+    from core.rom import load_model
+
+    path = tmp_path / "rom.npz"
+    code, out, err = run(["response", *CASE, "--motion", "pitch", "--omega", "0:2:5", "--method", "arnoldi",
+                          "--states", "30", "--save-model", str(path), "--json"])
+    assert code == 0 and err == "", err
+    r = json.loads(out)
+    assert r["saved_model"] == str(path) and sorted(p.name for p in tmp_path.iterdir()) == ["rom.npz"]
+    m, meta = load_model(path)
+    assert meta["airfoil"] == "NACA 64A010" and meta["mach"] == MACH and meta["grid"] == list(GRID)
+    assert meta["states"] == 30 and meta["shift"] == [0.5, 0.5] and "plunge h/c positive down" in meta["conventions"]
+    y = m.outputs(np.array(r["omega"]))[:, :, aero_rom.MOTIONS.index("pitch")]
+    np.testing.assert_allclose(y[:, 0], [complex(a, b) for a, b in r["cl"]], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(y[:, 1], [complex(a, b) for a, b in r["cm"]], rtol=1e-12, atol=1e-12)
 
 
 def test_response_help_states_the_defaults(capsys):

@@ -53,7 +53,14 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-__all__ = ["FrequencyModel", "Descriptor", "AeroRows", "as_rhs", "as_feedthrough", "output_map"]
+__all__ = ["FrequencyModel", "Descriptor", "AeroRows", "as_rhs", "as_feedthrough", "output_map", "model_bytes",
+           "load_model", "FILE_FORMAT", "FILE_EQUATIONS"]
+
+#: The saved model (``model_bytes``, ``load_model``): an .npz file (numpy; scipy.io or any npz reader opens it).
+FILE_FORMAT = "eigenfoil-frequency-model-1"
+FILE_EQUATIONS = ("(A - mu E) z = (B[0] + j w B[1] + w^2 B[2]) h,  y = C z + (D[0] + j w D[1] + w^2 D[2]) h,  "
+                  "mu = j w - shift;  w = omega_bar = omega c / V (chord based), time factor exp(+j w t); "
+                  "h = the inputs (input_names), y = the outputs (output_names); A, E block diagonal (blocks)")
 
 EIG_COND_MAX = 1e6  # largest cond(W) for the partial-fraction evaluator; beyond it, Schur
 _SOLVE_CHUNK = 64
@@ -510,3 +517,41 @@ class FrequencyModel:
     def __repr__(self) -> str:
         return (f"FrequencyModel(kind={self.kind!r}, states={self.n_states}, inputs={self.n_inputs}, "
                 f"outputs={self.n_outputs}, shift={self.shift:.4g}, blocks={self.blocks}, methods={self.methods})")
+
+
+def model_bytes(model: FrequencyModel, metadata: dict | None = None, basis: bool = False) -> bytes:
+    """The model as the bytes of an .npz file: A, E (k, k), B (3, k, m), C (p, k), D (3, p, m), shift, blocks, kind,
+    input_names, output_names, block_names, equations (FILE_EQUATIONS, the meaning of the arrays), format
+    (FILE_FORMAT), metadata (a JSON object: the case and the conventions, as the caller gives them) and, with
+    ``basis``, the full-order basis (n, k: phi = basis @ z). No pickles: every entry is a plain array."""
+    import io
+    import json
+
+    arrays = {"A": model.A, "E": model.E, "B": model.B, "C": model.C, "D": model.D,
+              "shift": np.array(model.shift, complex), "blocks": np.array(model.blocks, int),
+              "kind": np.array(model.kind), "input_names": np.array(model.input_names, dtype=str),
+              "output_names": np.array(model.output_names, dtype=str),
+              "block_names": np.array(model.block_names, dtype=str), "equations": np.array(FILE_EQUATIONS),
+              "format": np.array(FILE_FORMAT), "metadata": np.array(json.dumps(metadata or {}, allow_nan=False))}
+    if basis:
+        if model.basis is None:
+            raise ValueError("this model carries no basis")
+        arrays["basis"] = model.basis
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    return buf.getvalue()
+
+
+def load_model(file, evaluator: str = "auto") -> tuple[FrequencyModel, dict]:
+    """(FrequencyModel, metadata) from a file written with ``model_bytes`` (a path or a binary file object)."""
+    import json
+
+    with np.load(file, allow_pickle=False) as f:
+        if "format" not in f.files or str(f["format"]) != FILE_FORMAT:
+            raise ValueError(f"not an eigenfoil model file (expected format {FILE_FORMAT!r})")
+        names = lambda key: tuple(str(x) for x in f[key])  # noqa: E731
+        model = FrequencyModel(f["A"], f["E"], f["B"], f["C"], f["D"], complex(f["shift"]),
+                               f["basis"] if "basis" in f.files else None, tuple(int(b) for b in f["blocks"]),
+                               str(f["kind"]), names("input_names"), names("output_names"), names("block_names"),
+                               {}, evaluator)
+        return model, json.loads(str(f["metadata"]))
