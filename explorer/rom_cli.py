@@ -13,7 +13,8 @@
   (default s = 0.5+0.5j, K = 121): the response from a reduced-order model (core.aero_rom), in the JSON of the
   direct method plus build_seconds, states and shift. ``--check K`` also solves (7) directly at K of the requested
   frequencies (evenly spread, both ends) and reports the model's errors there (JSON ``check``: omega, cl_error,
-  cm_error, max_error, floor, seconds; core.aero_rom.check).
+  cm_error, max_error, floor, seconds; core.aero_rom.check). ``--save-model FILE.npz`` writes the model's matrices
+  with the case and the conventions (core.rom.model_bytes; JSON ``saved_model``).
 
 Negative numbers after an option need '=': ``--box=-1,0,-0.5,2.5``, ``--shift=-0.2,1``.
 A Krylov iteration that does not complete its region prints one ``eigenfoil: warning: ...`` line on stderr naming
