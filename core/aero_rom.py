@@ -161,6 +161,7 @@ class RomCheck:
     cl_error: np.ndarray
     cm_error: np.ndarray
     seconds: float  # of the direct solves
+    floor: float = ERROR_FLOOR  # of relative_errors
 
     @property
     def max_error(self) -> float:
@@ -168,18 +169,18 @@ class RomCheck:
 
     def to_json(self) -> dict:
         return {"omega": self.omega.tolist(), "cl_error": self.cl_error.tolist(), "cm_error": self.cm_error.tolist(),
-                "max_error": self.max_error, "floor": ERROR_FLOOR, "seconds": self.seconds}
+                "max_error": self.max_error, "floor": self.floor, "seconds": self.seconds}
 
 
-def check(rom: "AeroROM", ops: LinearOperators, omega, motion: str) -> RomCheck:
+def check(rom: "AeroROM", ops: LinearOperators, omega, motion: str, floor: float = ERROR_FLOOR) -> RomCheck:
     """Solve (7) directly at the frequencies omega (one sparse LU each) and compare the model's c_l and c_m there."""
     w = check_frequencies(omega)
     t0 = time.perf_counter()
     ref = frequency_response(ops, w, motions=(motion,))[motion]
     seconds = time.perf_counter() - t0
     y = rom.coefficients(w)[:, :, MOTIONS.index(motion)]
-    E = relative_errors(y, np.stack([ref.cl, ref.cm], 1))
-    return RomCheck(motion, w, E[:, 0], E[:, 1], seconds)
+    E = relative_errors(y, np.stack([ref.cl, ref.cm], 1), floor)
+    return RomCheck(motion, w, E[:, 0], E[:, 1], seconds, floor)
 
 
 @dataclass(frozen=True)

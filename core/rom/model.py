@@ -519,11 +519,11 @@ class FrequencyModel:
                 f"outputs={self.n_outputs}, shift={self.shift:.4g}, blocks={self.blocks}, methods={self.methods})")
 
 
-def model_bytes(model: FrequencyModel, metadata: dict | None = None, basis: bool = False) -> bytes:
+def model_bytes(model: FrequencyModel, metadata: dict | None = None) -> bytes:
     """The model as the bytes of an .npz file: A, E (k, k), B (3, k, m), C (p, k), D (3, p, m), shift, blocks, kind,
     input_names, output_names, block_names, equations (FILE_EQUATIONS, the meaning of the arrays), format
-    (FILE_FORMAT), metadata (a JSON object: the case and the conventions, as the caller gives them) and, with
-    ``basis``, the full-order basis (n, k: phi = basis @ z). No pickles: every entry is a plain array."""
+    (FILE_FORMAT) and metadata (a JSON object: the case and the conventions, as the caller gives them). The
+    full-order basis is not saved (n x k; the loaded model has none). No pickles: every entry is a plain array."""
     import io
     import json
 
@@ -533,10 +533,6 @@ def model_bytes(model: FrequencyModel, metadata: dict | None = None, basis: bool
               "output_names": np.array(model.output_names, dtype=str),
               "block_names": np.array(model.block_names, dtype=str), "equations": np.array(FILE_EQUATIONS),
               "format": np.array(FILE_FORMAT), "metadata": np.array(json.dumps(metadata or {}, allow_nan=False))}
-    if basis:
-        if model.basis is None:
-            raise ValueError("this model carries no basis")
-        arrays["basis"] = model.basis
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     return buf.getvalue()
@@ -551,7 +547,7 @@ def load_model(file, evaluator: str = "auto") -> tuple[FrequencyModel, dict]:
             raise ValueError(f"not an eigenfoil model file (expected format {FILE_FORMAT!r})")
         names = lambda key: tuple(str(x) for x in f[key])  # noqa: E731
         model = FrequencyModel(f["A"], f["E"], f["B"], f["C"], f["D"], complex(f["shift"]),
-                               f["basis"] if "basis" in f.files else None, tuple(int(b) for b in f["blocks"]),
+                               None, tuple(int(b) for b in f["blocks"]),
                                str(f["kind"]), names("input_names"), names("output_names"), names("block_names"),
                                {}, evaluator)
         return model, json.loads(str(f["metadata"]))
