@@ -21,7 +21,6 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
 def main() -> None:
@@ -33,9 +32,10 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
 
-    from core.eigenmodes import blas_threads
-    from core.grid import parse_grid
-    from explorer.app import Analysis, CaseSpec, Explorer
+    from eigenfoil.core.eigenmodes import blas_threads
+    from eigenfoil.core.grid import parse_grid
+    from eigenfoil.explorer.analysis import Analysis, CaseSpec
+    from eigenfoil.explorer.app import Explorer
 
     with blas_threads(1):
         t0 = time.perf_counter()

@@ -7,7 +7,7 @@
 
 agreement: NACA 64A010, alpha = 1 deg, Isogai case A at M = 0.75 and 0.8: flutter u_bar of the Arnoldi-Ritz root
     locus with K states (37, 73, 181 and a few between) about s = 0.5 + 0.5j and about the tuned shift
-    (core.case.flutter_rom, shift "auto") against V-g from the direct response
+    (core.flutter_case.flutter_rom, shift "auto") against V-g from the direct response
     (refined by Brent's method with direct solves), and the relative error of the ROM's Qhat near the flutter
     frequency (0.5 to 1.5 omega_bar_f). Prints a table and writes recordings/flutter_agreement.json.
 boundary: the 15-point boundaries (M = 0.5:0.85:0.025) of NACA 64A010 (alpha = 1 deg) and NACA 0012 (alpha = 0),
@@ -59,16 +59,15 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
-from core.aeroelastic import qhat_direct, qhat_rom, vg_from_direct, vg_from_rom  # noqa: E402
-from core.case import DEFAULT_STATES, default_u_bar, flutter_rom, resolve_section  # noqa: E402
-from core.eigenmodes import blas_threads  # noqa: E402
-from core.geometry import load_airfoil  # noqa: E402
-from core.grid import make_ogrid, parse_grid  # noqa: E402
-from core.steady import solve_steady  # noqa: E402
-from core.typical_section import PRESETS  # noqa: E402
-from core.unsteady import linearise  # noqa: E402
+from eigenfoil.core.aeroelastic import qhat_direct, qhat_rom, vg_from_direct, vg_from_rom
+from eigenfoil.core.flutter_case import DEFAULT_STATES, default_u_bar, flutter_rom, resolve_section
+from eigenfoil.core.eigenmodes import blas_threads
+from eigenfoil.core.geometry import load_airfoil
+from eigenfoil.core.grid import make_ogrid, parse_grid
+from eigenfoil.core.steady import solve_steady
+from eigenfoil.core.typical_section import PRESETS
+from eigenfoil.core.unsteady import linearise
 
 OUT = ROOT / "recordings"
 SHIFT = 0.5 + 0.5j
@@ -84,7 +83,7 @@ def operators(foil, mach, alpha, grid, section):
 
 
 def rom_flutter(ops, section, k, shift="auto"):
-    """(rom, locus, rom seconds, locus seconds, shifts) of core.case.flutter_rom (shift a number or "auto") on the
+    """(rom, locus, rom seconds, locus seconds, shifts) of core.flutter_case.flutter_rom (shift a number or "auto") on the
     default u_bar grid of the flutter commands."""
     rom, _, loc, shifts, t = flutter_rom(ops, section, k, shift, default_u_bar(section))
     return rom, loc, t["rom"], t["locus"], shifts
@@ -136,7 +135,7 @@ def agreement(args):
 
 
 def boundary(args):
-    from core.boundary import dip, flutter_boundary
+    from eigenfoil.core.flutter_boundary import dip, flutter_boundary
 
     OUT.mkdir(exist_ok=True)
     for foil, alpha in (("naca64a010", 1.0), ("naca0012", 0.0)):

@@ -29,16 +29,15 @@ import time
 from contextlib import nullcontext
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import numpy as np  # noqa: E402
-import scipy.sparse.linalg as spla  # noqa: E402
+import numpy as np
+import scipy.sparse.linalg as spla
 
-from core.eigenmodes import blas_threads  # noqa: E402
-from core.geometry import load_airfoil  # noqa: E402
-from core.grid import make_ogrid  # noqa: E402
-from core.steady import solve_steady  # noqa: E402
-from core.unsteady import MOTIONS, frequency_response, linearise  # noqa: E402
+from eigenfoil.core.eigenmodes import blas_threads
+from eigenfoil.core.geometry import load_airfoil
+from eigenfoil.core.grid import make_ogrid
+from eigenfoil.core.steady import solve_steady
+from eigenfoil.core.unsteady import MOTIONS, frequency_response, linearise
 
 CASES = [("subsonic", 0.5, 0.0), ("transonic", 0.8, 0.0)]
 GRIDS = [(129, 51), (257, 101)]

@@ -7,7 +7,7 @@ motions, and the eigenvalue counts.
     python3 benchmarks/rom.py --extra           (also Arnoldi-Ritz with 150, 300 and 600 states)
     python3 benchmarks/rom.py --json FILE       (all numbers, for the report)
 
-Models (core.aero_rom; the paper's definitions, section IV.B):
+Models (core.airfoil_rom; the paper's definitions, section IV.B):
 
 * ROM1: every eigenmode in |lambda - 0.5j| < 0.8 (shift 0.5j), Nc = 5 static corrections; valid 0 <= w <= 1;
 * ROM2: shift 0.75 + 1.0j, every eigenmode in the box ROM2_BOX (covering 0 <= Im lambda <= 2 along the lightly
@@ -37,16 +37,15 @@ import time
 import warnings
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from core import aero_rom  # noqa: E402
-from core.eigenmodes import blas_threads, box, circle  # noqa: E402
-from core.geometry import load_airfoil  # noqa: E402
-from core.grid import make_ogrid, parse_grid  # noqa: E402
-from core.steady import solve_steady  # noqa: E402
-from core.unsteady import frequency_response, linearise  # noqa: E402
+from eigenfoil.core import airfoil_rom
+from eigenfoil.core.eigenmodes import blas_threads, box, circle
+from eigenfoil.core.geometry import load_airfoil
+from eigenfoil.core.grid import make_ogrid, parse_grid
+from eigenfoil.core.steady import solve_steady
+from eigenfoil.core.unsteady import frequency_response, linearise
 
 OMEGA = np.linspace(0.0, 2.0, 41)
 EVAL = np.linspace(0.0, 2.0, 1000)
@@ -61,14 +60,14 @@ MODELS = [  # name, method, options, validity (w max), acceptance limit
     ("Arnoldi 73", "arnoldi", {"states": 73, "shift": 0.5 + 0.5j}, 2.0, 0.005),
 ]
 EXTRA = [(f"Arnoldi {k}", "arnoldi", {"states": k, "shift": 0.5 + 0.5j}, 2.0, 0.005) for k in (150, 300, 600)]
-FLOOR = aero_rom.ERROR_FLOOR
+FLOOR = airfoil_rom.ERROR_FLOOR
 TABLE_OMEGA = np.round(np.arange(0.0, 2.01, 0.2), 10)
 
 
 def direct(ops):
     """(Y (F, 2 loads, 2 motions) at OMEGA, median seconds of one direct solve at w = 1)."""
     r = frequency_response(ops, OMEGA)
-    Y = np.stack([np.stack([r[m].cl, r[m].cm], 1) for m in aero_rom.MOTIONS], -1)
+    Y = np.stack([np.stack([r[m].cl, r[m].cm], 1) for m in airfoil_rom.MOTIONS], -1)
     times = []
     for _ in range(DIRECT_REPEATS):
         t0 = time.perf_counter()
@@ -109,10 +108,10 @@ def main(argv=None) -> int:
         rows = []
         for name, method, opts, wmax, limit in models:
             with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always", aero_rom.KrylovWarning)
-                rom = aero_rom.build(ops, method, **opts)
+                warnings.simplefilter("always", airfoil_rom.KrylovWarning)
+                rom = airfoil_rom.build(ops, method, **opts)
             t_eval = statistics.median(_timed(lambda: rom.model.outputs(EVAL)) for _ in range(EVAL_REPEATS))
-            E = aero_rom.relative_errors(rom.coefficients(OMEGA), Y, FLOOR)  # (F, 2, 2), as --check
+            E = airfoil_rom.relative_errors(rom.coefficients(OMEGA), Y, FLOOR)  # (F, 2, 2), as --check
             valid = OMEGA <= wmax + 1e-12
             emax = float(E[valid].max())
             emax_cl = float(E[valid][:, 0].max())  # lift only: what the paper's Figs. 7 and 8 compare
@@ -140,8 +139,8 @@ def main(argv=None) -> int:
             for w in caught:
                 print(f"    warning: {w.message}", flush=True)
         print(f"\nerrors |y_rom - y| / max(|y|, {FLOOR:g} max_band |y|), per frequency")
-        for motion_k, motion in enumerate(aero_rom.MOTIONS):
-            for load_k, load in enumerate(aero_rom.OUTPUTS):
+        for motion_k, motion in enumerate(airfoil_rom.MOTIONS):
+            for load_k, load in enumerate(airfoil_rom.OUTPUTS):
                 print(f"\n{motion} {load}:  " + " ".join(f"{'w=' + format(w, 'g'):>8}" for w in TABLE_OMEGA))
                 for info in rows:
                     E = np.array(info["errors"])

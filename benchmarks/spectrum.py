@@ -19,16 +19,15 @@ import time
 import warnings
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from core import aero_rom  # noqa: E402
-from core.eigenmodes import blas_threads, box  # noqa: E402
-from core.geometry import load_airfoil  # noqa: E402
-from core.grid import make_ogrid, parse_grid  # noqa: E402
-from core.steady import solve_steady  # noqa: E402
-from core.unsteady import linearise  # noqa: E402
+from eigenfoil.core import airfoil_rom
+from eigenfoil.core.eigenmodes import blas_threads, box
+from eigenfoil.core.geometry import load_airfoil
+from eigenfoil.core.grid import make_ogrid, parse_grid
+from eigenfoil.core.steady import solve_steady
+from eigenfoil.core.unsteady import linearise
 
 MACHS = (0.1, 0.3, 0.5, 0.6, 0.7, 0.75, 0.79, 0.85)
 RADIUS = 2.0
@@ -52,8 +51,8 @@ def upper_spectrum(ops, tiles=TILES):
     for t in tiles:
         t0 = time.perf_counter()
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", aero_rom.KrylovWarning)
-            sp_ = aero_rom.spectrum(ops, box(*t), left=False)
+            warnings.simplefilter("ignore", airfoil_rom.KrylovWarning)
+            sp_ = airfoil_rom.spectrum(ops, box(*t), left=False)
         complete &= sp_.complete
         found.append(np.asarray(sp_.eigenvalues))
         report.append((t, len(sp_), sp_.complete, time.perf_counter() - t0, float(np.max(sp_.residuals, initial=0))))

@@ -20,11 +20,10 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from core.geometry import load_airfoil  # noqa: E402
-from core.grid import make_ogrid  # noqa: E402
-from core import steady  # noqa: E402
+from eigenfoil.core.geometry import load_airfoil
+from eigenfoil.core.grid import make_ogrid
+from eigenfoil.core import steady
 
 CASES = [("subsonic", 0.5, 2.0), ("transonic", 0.8, 0.0)]
 GRIDS = [(129, 51), (257, 101)]

@@ -1,7 +1,7 @@
 """Aeroelastic reduced-order model of the typical section, equations (24)-(27): root locus and flutter point.
 
-Coupling (derived in core/rom/model.py, "Coupling to a structure"; repeated here in the form used). The reduced
-aerodynamics of a :class:`core.rom.FrequencyModel` with inputs xi = [h/c, alpha] (plunge of the elastic axis,
+Coupling (derived in core/reductors/model.py, "Coupling to a structure"; repeated here in the form used). The reduced
+aerodynamics of a :class:`core.reductors.FrequencyModel` with inputs xi = [h/c, alpha] (plunge of the elastic axis,
 positive down; pitch nose-up about the elastic axis x_ea = (1 + a)/2) and outputs y = [c_l, c_m] (c_m about the
 elastic axis) are linear in the Laplace variable lam of aerodynamic time c/V with the state x = [z ; xi ; v],
 v = lam xi (``FrequencyModel.aero_rows``). The structure (24), in tau = omega_alpha t with d/dt = (2/u_bar) d/dtau,
@@ -29,36 +29,34 @@ refine the g = 0 crossing with Brent's method on further evaluations.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import linear_sum_assignment
 
-from .aero_rom import rom_inputs as _aero_rom_inputs
-from .typical_section import (TypicalSection, VgResult, qhat_from_coefficients, transfer_pitch_axis,
+from .typical_section import (TypicalSection, VgResult, qhat_from_coefficients, transfer_pitch_axis, vg_flutter,
                               vg_flutter_refined)
+from .unsteady import frequency_response
 
 __all__ = ["AeroelasticModel", "RootLocus", "FlutterPoint", "aeroelastic_model", "root_locus", "find_flutter",
-           "vg_from_direct", "vg_from_rom", "rom_inputs", "rom_accuracy", "CHECK_FACTORS", "qhat_direct", "qhat_rom", "no_flutter_message",
-           "AXIS_TOL"]
+           "vg_from_direct", "vg_from_rom", "rom_accuracy", "rom_error_near_flutter", "u_bar_grid", "default_u_hi",
+           "CHECK_FACTORS", "qhat_direct", "qhat_rom", "no_flutter_message", "AXIS_TOL"]
 
 #: How far (chords) the linearisation's pitch axis may be from the section's elastic axis.
 AXIS_TOL = 1e-9
 #: Default upper end of the flutter search, in units of sqrt(mu): u_bar_max = U_HI_PER_SQRT_MU sqrt(mu).
 U_HI_PER_SQRT_MU = 4.0
+U_LO = 0.5  # lower end of every root locus (u_bar)
+U_POINTS = 200  # reduced velocities of a root locus over the default range
+MAX_U_POINTS = 5000
 #: Eigenvalues of the coupled pencil beyond this modulus (aerodynamic units) are the infinite ones of a singular R.
 _INF = 1e10
 
 
-def rom_inputs(ops):
-    """The right-hand sides b (3, n, 2) and feedthrough d = (d0, d1, None) of plunge and pitch for arnoldi_rom
-    (:func:`core.aero_rom.rom_inputs` without the load operators)."""
-    b, _, _, d = _aero_rom_inputs(ops)
-    return b, d
-
-
 def no_flutter_message(u_hi: float) -> str:
+    """The message of a root locus without flutter below u_hi."""
     return f"no flutter below u_bar = {u_hi:.4g}"
 
 
@@ -93,9 +91,11 @@ class AeroelasticModel:
 
     @property
     def order(self) -> int:
+        """Order k + 4 of the coupled pencil (states z, xi, v)."""
         return self.P0.shape[0]
 
     def P(self, u_bar: float) -> np.ndarray:
+        """The matrix P(u_bar) = P0 - (2/u_bar)^2 Kx of (27)."""
         return self.P0 - (2.0 / u_bar) ** 2 * self.Kx
 
     def eigen(self, u_bar: float, vectors: bool = False):
@@ -193,6 +193,7 @@ class FlutterPoint:
     eigenvalue: complex = 0j
 
     def to_json(self) -> dict:
+        """The flutter point as a JSON-able dict (mode [h/c, alpha] as [re, im] pairs; eigenvalue left out)."""
         return {"reduced_velocity": self.reduced_velocity, "speed_index": self.speed_index,
                 "frequency_ratio": self.frequency_ratio, "omega_bar": self.omega_bar, "branch": self.branch,
                 "structural": self.structural,
@@ -226,6 +227,7 @@ class RootLocus:
 
     @property
     def message(self) -> str:
+        """'flutter at u_bar = ...' (speed index, omega/omega_alpha, omega_bar), or 'no flutter below u_bar = X'."""
         if self.flutter is None:
             return no_flutter_message(self.searched[1])
         f = self.flutter
@@ -234,9 +236,11 @@ class RootLocus:
 
     @property
     def structural_branches(self) -> np.ndarray:
+        """Column indices (into ``eigenvalues``) of the structural branches."""
         return np.flatnonzero(self.branch_is_structural)
 
     def to_json(self, all_branches: bool = False) -> dict:
+        """u_bar and Re/Im of lam_tau of the structural branches (all if ``all_branches``), as a JSON-able dict."""
         cols = np.arange(self.eigenvalues.shape[1]) if all_branches else self.structural_branches
         ev = self.eigenvalues[:, cols]
         return {"u_bar": self.u_bar.tolist(), "branches": cols.tolist(),
@@ -434,7 +438,18 @@ def root_locus(model: AeroelasticModel, u_bar, tol: float = 1e-4, structural_onl
 
 
 def default_u_hi(section: TypicalSection) -> float:
+    """The default upper end of the flutter search: U_HI_PER_SQRT_MU sqrt(mu)."""
     return U_HI_PER_SQRT_MU * float(np.sqrt(section.mu))
+
+
+def u_bar_grid(section: TypicalSection, u_max: float | None = None, points: int | None = None) -> np.ndarray:
+    """The reduced velocities of a root locus, from U_LO to ``u_max`` (default 4 sqrt(mu)): ``points`` of them, by
+    default U_POINTS over the default range and proportionally more over a longer one (at most MAX_U_POINTS). The
+    flutter point is bisected to 1e-4 in u_bar whatever the sampling."""
+    hi = default_u_hi(section) if u_max is None else float(u_max)
+    if points is None:
+        points = int(min(MAX_U_POINTS, max(U_POINTS, math.ceil(U_POINTS * hi / default_u_hi(section)))))
+    return np.linspace(U_LO, hi, int(points))
 
 
 def find_flutter(model: AeroelasticModel, u_lo: float = 0.5, u_hi: float | None = None, tol: float = 1e-4,
@@ -465,8 +480,6 @@ def qhat_direct(ops, section: TypicalSection, omegas) -> np.ndarray:
     is not the elastic axis the coefficients are moved by transfer_pitch_axis, which neglects the steady chordwise
     force times the pivot's displacement, a term of order c_d (tests/test_aeroelastic.py): linearise about the
     elastic axis, as run_case does, for the exact coefficients)."""
-    from .unsteady import frequency_response
-
     w = np.atleast_1d(np.asarray(omegas, float))
     fr = frequency_response(ops, w)
     cl = np.stack([fr["plunge"].cl, fr["pitch"].cl], -1)
@@ -494,6 +507,13 @@ def rom_accuracy(rom, ops, section: TypicalSection, omegas) -> np.ndarray:
 CHECK_FACTORS = (0.8, 1.0, 1.25)
 
 
+def rom_error_near_flutter(rom, ops, section: TypicalSection, omega_bar: float) -> tuple[np.ndarray, np.ndarray]:
+    """The check of a flutter point found with a reduced-order model: (omegas, errors), rom_accuracy at CHECK_FACTORS
+    times the flutter frequency omega_bar."""
+    w = float(omega_bar) * np.array(CHECK_FACTORS)
+    return w, rom_accuracy(rom, ops, section, w)
+
+
 VG_RTOL = 1e-7  # relative tolerance of the refined V-g crossing frequency
 
 
@@ -504,8 +524,6 @@ def vg_from_direct(ops, section: TypicalSection, omegas, refine: bool = True) ->
     Brent's method with further direct solves. Returns a VgResult."""
     if refine:
         return vg_flutter_refined(section, lambda w: qhat_direct(ops, section, w), omegas, VG_RTOL)
-    from .typical_section import vg_flutter
-
     return vg_flutter(section, omegas, qhat_direct(ops, section, omegas))
 
 

@@ -1,33 +1,31 @@
-"""The project's conventions, in one place (../shared/spec/equations.md, "Units and conventions").
+"""The project's conventions, spelled once (docs/conventions.md states them in full).
 
-Lengths in chords, speeds in free-stream speed, density in free-stream density, time in c/V.
-Reduced frequency omega_bar = omega c / V (chord based); k = omega b / V = omega_bar / 2.
-Plunge h positive down (per unit h/c); pitch alpha positive nose-up (radians) about x_p.
-c_l positive up (normal to the free stream), c_m positive nose-up about the reference point, reference length c.
-Unsteady coefficients are complex amplitudes per unit motion with time factor exp(+j omega t).
+* Lengths in chords (leading edge at (0, 0), trailing edge at (1, 0)), speeds in free-stream speed, density in
+  free-stream density, time in c/V.
+* Reduced frequency omega_bar = omega c / V (chord based; k = omega b / V = omega_bar / 2), time factor exp(+j w t);
+  the Laplace variable of the pencil is lam = j omega_bar.
+* Inputs, in this order: MOTIONS -- plunge h positive down (per unit h/c), pitch alpha positive nose-up (per radian)
+  about the pitch axis x_p (chords from the leading edge).
+* Outputs, in this order: OUTPUTS -- c_l positive up (normal to the free stream), c_m positive nose-up about the
+  pitch axis; reference length c. Unsteady coefficients are complex amplitudes per unit motion.
+* Reduced-order methods: ROM_METHODS, with the older spellings of ROM_ALIASES accepted everywhere.
 """
 from __future__ import annotations
 
-import numpy as np
+__all__ = ["MOTIONS", "OUTPUTS", "ROM_METHODS", "ROM_ALIASES", "ROM_NAMES", "rom_method"]
 
-GAMMA = 1.4
-NU0 = 0.1  # upwinding switch constants, equation (4) of the paper (0.04 left NACA 0012 M 0.8 alpha 0.75 and
-NU1 = 20.0  # M 0.85 alpha 1 without a converged solution; 0.1 moves the M 0.75 alpha 2 c_l by -1.6 %)
-MAX_LOCAL_MACH = 2.0  # a steady solution beyond this local Mach number is reported as unphysical
-T_MIN = 1e-3  # lower clip of 1 + (gamma-1)/2 M^2 (1 - q^2) during Newton iterates (vacuum guard)
-
-
-def temperature_ratio(q2, mach, gamma=GAMMA):
-    """T = a^2 / a_inf^2 = 1 + (gamma-1)/2 M^2 (1 - q^2), equation (2) for steady flow (rho = T^(1/(gamma-1)))."""
-    return 1.0 + 0.5 * (gamma - 1.0) * mach**2 * (1.0 - q2)
+MOTIONS = ("plunge", "pitch")
+OUTPUTS = ("cl", "cm")
+#: Reduced-order models of the airfoil loads: eigenmodes with static corrections (equations (10)-(13), (28)-(30))
+#: and block Arnoldi-Ritz vectors ((14)-(23)).
+ROM_METHODS = ("eigen", "arnoldi")
+ROM_ALIASES = {"eigenmode": "eigen", "eigenmodes": "eigen", "arnoldi-ritz": "arnoldi"}
+ROM_NAMES = {"eigen": "Eigenmodes + static corrections", "arnoldi": "Arnoldi-Ritz"}
 
 
-def pressure_coefficient(q2, mach, gamma=GAMMA):
-    """Cp = 2/(gamma M^2) (rho^gamma - 1), computed without cancellation at low Mach."""
-    t = np.maximum(temperature_ratio(q2, mach, gamma), T_MIN)
-    return 2.0 / (gamma * mach**2) * np.expm1(gamma / (gamma - 1.0) * np.log(t))
-
-
-def local_mach2(q2, mach, gamma=GAMMA):
-    """Local Mach number squared, q^2 / a^2 with a^2 = rho^(gamma-1) / M^2."""
-    return q2 * mach**2 / np.maximum(temperature_ratio(q2, mach, gamma), T_MIN)
+def rom_method(name: str) -> str:
+    """The canonical name of a reduced-order method (ROM_METHODS) from it or one of its aliases; ValueError else."""
+    key = ROM_ALIASES.get(str(name).lower(), str(name).lower())
+    if key not in ROM_METHODS:
+        raise ValueError(f"unknown reduced-order model {name!r}: choose {' or '.join(ROM_METHODS)}")
+    return key

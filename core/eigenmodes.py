@@ -63,7 +63,7 @@ way, whatever the scaling of A1 and A2.)
 
 Both operators are complex (sigma is complex): scipy's ``eigs`` is called with a complex LinearOperator, so that
 ARPACK's complex driver returns the eigenvalues of largest |theta|, i.e. nearest sigma (``eigs(A, sigma=complex)`` on
-a real matrix would return conjugate pairs instead; see ../shared/notes/viz-stack.md).
+a real matrix would return conjugate pairs instead; scipy's own documentation of eigs).
 
 Region completeness. ``eigs`` returns the k eigenvalues of largest |theta| = 1/|lam - sigma|, i.e. the k nearest
 sigma. For a region R with bound rho = max over z in R of |z - sigma|, every eigenvalue inside R is found once the
@@ -83,10 +83,8 @@ underestimate of the backward error, by at most a factor sqrt(rank)). The same t
 """
 from __future__ import annotations
 
-import ctypes
 import math
 import time
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -95,68 +93,13 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import linear_sum_assignment
 
+from .blas import blas_threads
+from .regions import BOUNDARY_SLACK, Box, Circle, Count, Region, box, circle, count
+
 __all__ = [
     "QuadraticPencil", "PencilFactor", "Circle", "Box", "Count", "circle", "box", "count", "Region",
     "Spectrum", "Progress", "eigenmodes", "spectrum_from_vectors", "as_pencil", "blas_threads",
 ]
-
-
-# ----------------------------------------------------------------------------------------------------------------------
-# BLAS threads
-# ----------------------------------------------------------------------------------------------------------------------
-
-_BLAS_HANDLES = None
-
-
-def _openblas_handles():
-    """(get, set) pairs of the OpenBLAS copies loaded in this process (numpy's and scipy's wheels bundle one each)."""
-    global _BLAS_HANDLES
-    if _BLAS_HANDLES is not None:
-        return _BLAS_HANDLES
-    handles, seen = [], set()
-    try:
-        paths = {line.split()[-1] for line in open("/proc/self/maps") if "openblas" in line.lower()}
-    except OSError:  # not Linux: nothing to do
-        paths = set()
-    for path in sorted(paths):
-        try:
-            lib = ctypes.CDLL(path)
-        except OSError:
-            continue
-        for get, set_ in (("scipy_openblas_get_num_threads64_", "scipy_openblas_set_num_threads64_"),
-                          ("scipy_openblas_get_num_threads", "scipy_openblas_set_num_threads"),
-                          ("openblas_get_num_threads64_", "openblas_set_num_threads64_"),
-                          ("openblas_get_num_threads", "openblas_set_num_threads")):
-            g, s_ = getattr(lib, get, None), getattr(lib, set_, None)
-            if g is not None and s_ is not None and (path, get) not in seen:
-                seen.add((path, get))
-                g.restype = ctypes.c_int
-                s_.argtypes = [ctypes.c_int]
-                handles.append((g, s_))
-                break
-    _BLAS_HANDLES = handles
-    return handles
-
-
-@contextmanager
-def blas_threads(n: int = 1):
-    """Temporarily limit the OpenBLAS threads of numpy and scipy (no-op where OpenBLAS is not found).
-
-    Why: ARPACK and the Gram-Schmidt steps make many small, memory-bound BLAS calls. On the shared 2-core machines
-    of this project, with other processes busy, threaded OpenBLAS made them 10-100 times slower (eigs on n = 416:
-    0.13 s single-threaded, 4-16 s threaded, measured 2026-12-13). Setting OPENBLAS_NUM_THREADS=1 before numpy is
-    imported has the same effect process-wide. This changes process-global state: do not use it while other threads
-    rely on BLAS threading.
-    """
-    handles = _openblas_handles()
-    old = [g() for g, _ in handles]
-    for _, s_ in handles:
-        s_(int(n))
-    try:
-        yield
-    finally:
-        for (_, s_), o in zip(handles, old):
-            s_(int(o))
 
 
 # ----------------------------------------------------------------------------------------------------------------------
@@ -182,6 +125,7 @@ class QuadraticPencil:
 
     @property
     def dtype(self):
+        """The common numpy dtype of A0, A1 and A2."""
         return np.result_type(self.A0.dtype, self.A1.dtype, self.A2.dtype)
 
     def Q(self, lam) -> sp.csr_matrix:
@@ -269,9 +213,11 @@ class PencilFactor:
 
     @property
     def n(self) -> int:
+        """Size n of the pencil (the state space of K is 2n)."""
         return self.pencil.n
 
     def solve(self, R, trans: str = "N"):
+        """X with Q(sigma) X = R ('N') or Q(sigma)^T X = R ('T'), complex; counts one solve per column."""
         R = np.asarray(R, dtype=complex)
         self.n_solves += 1 if R.ndim == 1 else R.shape[1]
         return self.lu.solve(R, trans=trans)
@@ -298,6 +244,8 @@ class PencilFactor:
         return np.concatenate([np.asarray(R2, dtype=complex), self.solve(R1 - self.A1s @ R2)], axis=0)
 
     def linear_operator(self, transpose: bool = False, counter: Callable[[int], None] | None = None):
+        """K (or the transposed pencil's) as a 2n x 2n scipy LinearOperator; counter(b), if given, is called
+        for each product on b columns."""
         n2 = 2 * self.n
 
         def mv(v):
@@ -311,107 +259,6 @@ class PencilFactor:
             return self.apply(V, transpose)
 
         return spla.LinearOperator((n2, n2), matvec=mv, matmat=mm, dtype=complex)
-
-
-# ----------------------------------------------------------------------------------------------------------------------
-# Regions of the complex plane
-# ----------------------------------------------------------------------------------------------------------------------
-
-# Regions are closed, with a slack of BOUNDARY_SLACK (1 + |lam|) so that an eigenvalue lying on the boundary (a real
-# eigenvalue of a real pencil on a box edge Im = 0, say) is counted whatever the sign of its round-off.
-BOUNDARY_SLACK = 1e-10
-
-
-@dataclass(frozen=True)
-class Circle:
-    """|lam - center| <= radius."""
-
-    center: complex
-    radius: float
-
-    def contains(self, lam):
-        lam = np.asarray(lam)
-        return np.abs(lam - self.center) <= self.radius + BOUNDARY_SLACK * (1 + np.abs(lam))
-
-    def default_sigma(self) -> complex:
-        return complex(self.center)
-
-    def bound(self, sigma) -> float:
-        """max |z - sigma| over the region."""
-        return abs(complex(sigma) - self.center) + self.radius
-
-    def describe(self) -> str:
-        c = complex(self.center)
-        return f"circle(centre {c.real:g}{c.imag:+g}j, radius {self.radius:g})"
-
-
-@dataclass(frozen=True)
-class Box:
-    """x0 <= Re lam <= x1 and y0 <= Im lam <= y1."""
-
-    x0: float
-    x1: float
-    y0: float
-    y1: float
-
-    def contains(self, lam):
-        lam = np.asarray(lam)
-        e = BOUNDARY_SLACK * (1 + np.abs(lam))
-        return ((lam.real >= self.x0 - e) & (lam.real <= self.x1 + e) & (lam.imag >= self.y0 - e)
-                & (lam.imag <= self.y1 + e))
-
-    def default_sigma(self) -> complex:
-        return complex(0.5 * (self.x0 + self.x1), 0.5 * (self.y0 + self.y1))
-
-    def bound(self, sigma) -> float:
-        sigma = complex(sigma)
-        return max(abs(complex(x, y) - sigma) for x in (self.x0, self.x1) for y in (self.y0, self.y1))
-
-    def describe(self) -> str:
-        return f"box(Re {self.x0:g}..{self.x1:g}, Im {self.y0:g}..{self.y1:g})"
-
-
-@dataclass(frozen=True)
-class Count:
-    """The ``n`` eigenvalues nearest the shift."""
-
-    n: int
-
-    def contains(self, lam):  # every computed eigenvalue belongs to the region
-        return np.ones(np.shape(lam), dtype=bool)
-
-    def default_sigma(self) -> complex:
-        return 0j
-
-    def bound(self, sigma):
-        return None
-
-    def describe(self) -> str:
-        return f"count({self.n} nearest the shift)"
-
-
-Region = Circle | Box | Count
-
-
-def circle(cx: float, cy: float, r: float) -> Circle:
-    """The disc of radius r about cx + j cy."""
-    if r <= 0:
-        raise ValueError("circle radius must be positive")
-    return Circle(complex(cx, cy), float(r))
-
-
-def box(x0: float, x1: float, y0: float, y1: float) -> Box:
-    """The rectangle x0 <= Re lam <= x1, y0 <= Im lam <= y1."""
-    if not (x1 > x0 and y1 > y0):
-        raise ValueError("box needs x1 > x0 and y1 > y0")
-    return Box(float(x0), float(x1), float(y0), float(y1))
-
-
-def count(N: int) -> Count:
-    """The N eigenvalues nearest the shift."""
-    if N < 1:
-        raise ValueError("count needs N >= 1")
-    return Count(int(N))
 
 
 # ----------------------------------------------------------------------------------------------------------------------
@@ -463,6 +310,7 @@ class Spectrum:
 
     @property
     def n(self) -> int:
+        """Size n of the pencil (rows of the eigenvectors)."""
         return int(self.right.shape[0])
 
     def count_abs_lt(self, r: float) -> int:
@@ -494,6 +342,7 @@ class Spectrum:
         return np.concatenate([psi, low], axis=0)
 
     def summary(self) -> str:
+        """A few lines of text: count, sigma, region, completeness, time, and the largest residuals."""
         lines = [f"{len(self)} eigenvalues, sigma = {self.sigma:.4g}, {getattr(self.region, 'describe', str)()}",
                  f"complete = {self.complete} ({self.reason}), {self.seconds:.3f} s, requested {self.requested}, "
                  f"{self.rounds} round(s)"]

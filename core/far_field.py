@@ -13,7 +13,7 @@ and with ``Phi = Phi_far + d``, ``Phi_far = Phi_inf + Gamma_o h (+ the wake shee
     Phi_inf = x cos(alpha) + y sin(alpha),   h = 1/2 - theta_c / (2 pi),
 
 the free stream plus the compressible vortex (``theta_c`` the Prandtl-Glauert-stretched polar angle about the quarter
-chord in the free-stream frame, :func:`core.steady.vortex_angle`) whose strength ``Gamma_o`` is the potential jump
+chord in the free-stream frame, :func:`vortex_angle`) whose strength ``Gamma_o`` is the potential jump
 where the wake cut meets the circle (the steady circulation; in unsteady flow the trailing-edge jump, the shed wake
 being the doublet sheet of :class:`WakeSheet`). ``L`` of the vortex and of the sheet is exact (their gradients are
 analytic); its time-derivative part ``-M^2 n_xs d(Phi_far)/dt`` enters A1 through :attr:`FarField.massx`.
@@ -54,9 +54,24 @@ import numpy as np
 
 from .grid import OGrid
 
-__all__ = ["FarField", "far_field", "edge_residual", "WakeSheet", "wake_sheet"]
+__all__ = ["FarField", "far_field", "edge_residual", "WakeSheet", "wake_sheet", "vortex_angle"]
 
 _G = np.array([0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0)])  # 2-point Gauss on [0, 1], weights 1/2
+
+
+def _unwrap_angle(ang: np.ndarray) -> np.ndarray:
+    """Continue an angle along axis 0 (the i direction) so that it rises by 2 pi from the upper to the lower cut."""
+    a = np.unwrap(ang, axis=0)
+    return a - 2 * np.pi * np.floor((a[:1] + np.pi) / (2 * np.pi))
+
+
+def vortex_angle(x: np.ndarray, y: np.ndarray, alpha: float, beta: float = 1.0, centre: float = 0.25) -> np.ndarray:
+    """theta_c: polar angle about (centre, 0) measured in the free-stream frame and stretched by beta, for points
+    ordered along axis 0 as the grid's i lines (continued through 2 pi from the upper to the lower side of the cut)."""
+    dx, dy = x - centre, y
+    xs = dx * np.cos(alpha) + dy * np.sin(alpha)
+    ys = -dx * np.sin(alpha) + dy * np.cos(alpha)
+    return alpha + _unwrap_angle(np.arctan2(beta * ys, xs))
 
 
 @dataclass(frozen=True)
@@ -86,7 +101,6 @@ class FarField:
 
 def far_field(grid: OGrid, mach: float, alpha: float, centre: float = 0.25) -> FarField:
     """Build the far-field operators of ``grid`` for free-stream Mach ``mach`` and angle ``alpha`` (radians)."""
-    from .steady import vortex_angle  # one definition of theta_c
 
     ni, nj = grid.shape
     xr, yr = grid.x[:, -1], grid.y[:, -1]
@@ -183,10 +197,12 @@ class WakeSheet:
 
     @property
     def m(self) -> int:
+        """Number m of wake nodes (cut nodes plus the virtual ones beyond the outer circle)."""
         return self.x.size
 
     @property
     def segment_lengths(self) -> np.ndarray:
+        """Lengths (chords) of the m - 1 finite segments between consecutive wake nodes."""
         return np.hypot(np.diff(self.x), np.diff(self.y))
 
 

@@ -522,9 +522,13 @@ def load_airfoil(spec: str) -> Airfoil:
     closed TE; 'naca64a010' -> bundled core/data/naca64a010.dat;
     'naca64a010-tr903' -> bundled core/data/naca64a010_tr903.dat (NACA TR-903
     ordinates); 'mbba3' -> core/data/mbba3.dat if bundled; an existing file
-    path -> :func:`read_coordinates`.
+    path -> :func:`read_coordinates` (a spec that looks like a path -- a slash or a suffix -- is always read as
+    one, so a missing file says so).
     """
     raw = str(spec).strip()
+    path = Path(raw).expanduser()
+    if ("/" in raw or "\\" in raw or path.suffix) and not path.is_file():
+        return read_coordinates(path)  # a spec that looks like a path is a file: AirfoilError says it is missing
     key = re.sub(r"\s+", "", raw.lower()).replace("_", "-")
     match = re.fullmatch(r"(?:naca)?(\d{4})(-closed)?", key)
     if match:

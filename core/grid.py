@@ -48,14 +48,17 @@ class OGrid:
 
     @property
     def ni(self) -> int:
+        """Number of node lines ni around the airfoil (i = ni-1 repeats i = 0, the cut)."""
         return self.x.shape[0]
 
     @property
     def nj(self) -> int:
+        """Number of nodes nj along each radial line, wall (j = 0) to outer circle."""
         return self.x.shape[1]
 
     @property
     def shape(self) -> tuple[int, int]:
+        """(ni, nj)."""
         return self.x.shape
 
     @property
@@ -117,6 +120,7 @@ def parse_grid(text: str) -> tuple[int, int]:
 
 
 def check_grid_size(ni: int, nj: int) -> None:
+    """Raise GridError unless ni >= MIN_NI, nj >= MIN_NJ and ni is odd."""
     if ni < MIN_NI or nj < MIN_NJ:
         raise GridError(f"grid {ni}x{nj} is too small: need at least {MIN_NI} nodes around and {MIN_NJ} outward")
     if (ni - 1) % 2:

@@ -12,13 +12,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import elements
-from .conventions import local_mach2, pressure_coefficient
+from .gas import local_mach2, pressure_coefficient
 
 TRAILING_EDGE_ZONE = 0.99  # x/c beyond which a sonic crossing is not reported as a shock
 
 
 @dataclass(frozen=True)
 class SurfaceLoads:
+    """Cp and Mach per wall face (at face midpoints, chords, i order) of a steady flow, and the c_l, c_d, c_m."""
     x: np.ndarray  # face midpoints, i order (upper surface TE -> LE, then lower LE -> TE)
     y: np.ndarray
     dx: np.ndarray  # face vectors (counterclockwise)
@@ -29,6 +30,7 @@ class SurfaceLoads:
 
     @property
     def n_upper(self) -> int:
+        """Number of faces on the upper surface (the first half, trailing edge to leading edge)."""
         return self.x.size // 2
 
     @property
@@ -38,11 +40,13 @@ class SurfaceLoads:
 
     @property
     def cl(self) -> float:
+        """Lift coefficient of the pressure force, normal to the free stream, positive up."""
         fx, fy = self.force
         return -fx * np.sin(self.alpha) + fy * np.cos(self.alpha)
 
     @property
     def cd(self) -> float:
+        """Pressure drag coefficient along the free stream (wave drag in transonic flow)."""
         fx, fy = self.force
         return fx * np.cos(self.alpha) + fy * np.sin(self.alpha)
 

@@ -1,6 +1,6 @@
 """Steady transonic full potential on the O-grid: discrete residual, exact Jacobian, Newton's method.
 
-Equations (1)-(5) of the paper (../shared/spec/equations.md), steady form. Normalisation: chords, free-stream speed,
+Equations (1)-(5) of the paper (docs/equations.md), steady form. Normalisation: chords, free-stream speed,
 free-stream density; Phi is the full potential (free stream x cos(alpha) + y sin(alpha) plus disturbance).
 
 Unknowns ``U = [Phi at the distinct nodes (grid.n_nodes) ; Gamma]``. Gamma is the jump of Phi across the wake cut
@@ -33,12 +33,12 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import elements
-from .conventions import GAMMA, MAX_LOCAL_MACH, NU0, NU1, T_MIN, temperature_ratio
-from .far_field import FarField, edge_residual, far_field
+from .gas import GAMMA, MAX_LOCAL_MACH, NU0, NU1, T_MIN, temperature_ratio
+from .far_field import FarField, edge_residual, far_field, vortex_angle
 from .grid import OGrid
 from . import loads
 
-__all__ = ["Discretisation", "FlowCondition", "SteadyFlow", "ConvergenceError", "solve_steady", "discretise"]
+__all__ = ["Discretisation", "FlowCondition", "check_condition", "SteadyFlow", "ConvergenceError", "solve_steady", "discretise"]
 
 DIRECT_STEPS = 30  # Newton steps of the first, direct attempt above the continuation start
 
@@ -52,6 +52,23 @@ class ConvergenceError(RuntimeError):
         self.history = history
 
 
+MAX_ALPHA = 15.0  # degrees: beyond this a potential-flow model of an airfoil is not meaningful
+
+
+def check_condition(mach, alpha_deg=0.0) -> None:
+    """ValueError unless 0 < mach < 1 and |alpha_deg| <= MAX_ALPHA (finite numbers): the checks of every solve, to be
+    made before any work. Mach numbers may be an array (each is checked)."""
+    for m in np.atleast_1d(np.asarray(mach, float)):
+        if not np.isfinite(m):
+            raise ValueError(f"mach must be a finite number, got {m}")
+        if not 0.0 < m < 1.0:
+            raise ValueError(f"free-stream Mach number must be between 0 and 1 (exclusive), got {m}")
+    if not np.isfinite(alpha_deg):
+        raise ValueError(f"alpha_deg must be a finite number, got {alpha_deg}")
+    if abs(alpha_deg) > MAX_ALPHA:
+        raise ValueError(f"angle of attack must be within +-15 degrees for a potential-flow model, got {alpha_deg}")
+
+
 @dataclass(frozen=True)
 class FlowCondition:
     """Free-stream Mach number, angle of attack (degrees) and the upwinding constants of equation (4)."""
@@ -63,38 +80,21 @@ class FlowCondition:
     gamma: float = GAMMA
 
     def __post_init__(self):
-        for name in ("mach", "alpha_deg", "nu0", "nu1"):
+        for name in ("nu0", "nu1"):
             v = getattr(self, name)
             if not np.isfinite(v):
                 raise ValueError(f"{name} must be a finite number, got {v}")
-        if not 0.0 < self.mach < 1.0:
-            raise ValueError(f"free-stream Mach number must be between 0 and 1 (exclusive), got {self.mach}")
-        if abs(self.alpha_deg) > 15.0:
-            raise ValueError(f"angle of attack must be within +-15 degrees for a potential-flow model, got {self.alpha_deg}")
+        check_condition(self.mach, self.alpha_deg)
 
     @property
     def alpha(self) -> float:
+        """Angle of attack in radians."""
         return np.radians(self.alpha_deg)
 
     @property
     def c(self) -> float:
         """(gamma - 1)/2 M^2."""
         return 0.5 * (self.gamma - 1.0) * self.mach**2
-
-
-def _unwrap_angle(ang: np.ndarray) -> np.ndarray:
-    """Continue an angle along axis 0 (the i direction) so that it rises by 2 pi from the upper to the lower cut."""
-    a = np.unwrap(ang, axis=0)
-    return a - 2 * np.pi * np.floor((a[:1] + np.pi) / (2 * np.pi))
-
-
-def vortex_angle(x: np.ndarray, y: np.ndarray, alpha: float, beta: float = 1.0, centre: float = 0.25) -> np.ndarray:
-    """theta_c: polar angle about (centre, 0) measured in the free-stream frame and stretched by beta, for points
-    ordered along axis 0 as the grid's i lines (continued through 2 pi from the upper to the lower side of the cut)."""
-    dx, dy = x - centre, y
-    xs = dx * np.cos(alpha) + dy * np.sin(alpha)
-    ys = -dx * np.sin(alpha) + dy * np.cos(alpha)
-    return alpha + _unwrap_angle(np.arctan2(beta * ys, xs))
 
 
 @dataclass(frozen=True)
@@ -131,14 +131,17 @@ class Discretisation:
 
     @property
     def n_unknowns(self) -> int:
+        """Size n + 1 of U (Phi at the distinct nodes, then Gamma)."""
         return self.n + 1
 
     @property
     def ne(self) -> int:
+        """Number of elements."""
         return self.dof.shape[0]
 
     @property
     def nnz(self) -> int:
+        """Number of stored entries of the Jacobian pattern."""
         return self.indices.size
 
     def element_values(self, U: np.ndarray) -> np.ndarray:
@@ -248,6 +251,7 @@ def discretise(grid: OGrid) -> Discretisation:
 
 @dataclass(frozen=True)
 class ElementState:
+    """Per element at the centroid: velocity, temperature, density, local Mach^2 and the upwinding (3)-(5)."""
     phi_e: np.ndarray  # (ne, 4)
     q: np.ndarray  # (ne, 2) velocity at the centroid
     q2: np.ndarray
@@ -283,6 +287,7 @@ def switch(mhat2, nu0, nu1):
 
 
 def element_state(disc: Discretisation, U: np.ndarray, flow: FlowCondition, up_k: np.ndarray | None = None):
+    """The ElementState of U (upstream candidates up_k, else chosen from the velocity); complex-step safe."""
     phi_e = disc.element_values(U)
     q = np.einsum("eka,ea->ek", disc.b_c, phi_e)
     q2 = q[:, 0] ** 2 + q[:, 1] ** 2
@@ -375,6 +380,7 @@ def jacobian(disc: Discretisation, U: np.ndarray, flow: FlowCondition, state=Non
 
 @dataclass(frozen=True)
 class NewtonStep:
+    """One Newton step: iteration, Mach number of the continuation, residual, step length, supersonic elements."""
     iteration: int
     mach: float
     residual: float  # scaled residual ||D R||_inf after the step
@@ -571,97 +577,121 @@ class SteadyFlow:
 
     @classmethod
     def from_solution(cls, disc, flow, U, history, seconds):
+        """The SteadyFlow of a converged U, with its surface loads."""
         surf = loads.surface_loads(disc.grid, disc.b_wall, disc.element_values(U)[disc.wall_elems], flow)
         return cls(disc, flow, U, tuple(history), seconds, surf)
 
     @property
     def grid(self) -> OGrid:
+        """The O-grid of the discretisation."""
         return self.disc.grid
 
     @property
     def mach(self) -> float:
+        """Free-stream Mach number."""
         return self.flow.mach
 
     @property
     def alpha_deg(self) -> float:
+        """Angle of attack in degrees."""
         return self.flow.alpha_deg
 
     @property
     def circulation(self) -> float:
+        """Gamma, the jump of Phi across the wake cut (upper minus lower): c_l = 2 Gamma."""
         return float(self.U[self.disc.n])
 
     @property
     def phi(self) -> np.ndarray:
+        """Full potential Phi at the (ni, nj) grid nodes, both sides of the cut."""
         return self.disc.full_field(self.U)
 
     @property
     def state(self) -> ElementState:
+        """The ElementState of the solution (recomputed at each access)."""
         return element_state(self.disc, self.U, self.flow)
 
     @property
     def rho(self) -> np.ndarray:
+        """Density per element (at the centroid), over the free-stream density."""
         return self.state.rho
 
     @property
     def mach_local(self) -> np.ndarray:
+        """Local Mach number per element (at the centroid)."""
         return np.sqrt(self.state.mach2)
 
     @property
     def node_mach(self) -> np.ndarray:
+        """Local Mach number at the (ni, nj) nodes, area-weighted average of the adjacent elements."""
         return loads.element_to_nodes(self.grid, self.mach_local)
 
     @property
     def node_rho(self) -> np.ndarray:
+        """Density at the (ni, nj) nodes, area-weighted average of the adjacent elements."""
         return loads.element_to_nodes(self.grid, self.rho)
 
     @property
     def cp(self) -> np.ndarray:
+        """Pressure coefficient per wall face, in i order (upper surface TE -> LE, then lower LE -> TE)."""
         return self.surface.cp
 
     @property
     def x_surface(self) -> np.ndarray:
+        """x (chords) of the wall-face midpoints, in i order."""
         return self.surface.x
 
     @property
     def cl(self) -> float:
+        """Lift coefficient from the surface pressure, positive up."""
         return self.surface.cl
 
     @property
     def cd(self) -> float:
+        """Pressure drag coefficient (wave drag in transonic flow)."""
         return self.surface.cd
 
     @property
     def cl_circulation(self) -> float:
+        """Lift coefficient from the circulation, 2 Gamma (Kutta-Joukowski)."""
         return 2.0 * self.circulation
 
     def cm(self, x_ref: float = 0.25) -> float:
+        """Pitching moment coefficient about (x_ref, 0) (chords), positive nose-up."""
         return self.surface.cm(x_ref)
 
     @property
     def max_mach(self) -> float:
+        """The largest local Mach number over the elements."""
         return float(np.max(self.mach_local))
 
     @property
     def shocks(self) -> list[dict]:
+        """The shocks on the surface (SurfaceLoads.shocks: surface, x, mach_ahead, cells)."""
         return self.surface.shocks()
 
     @property
     def iterations(self) -> int:
+        """Number of Newton steps taken."""
         return len(self.history)
 
     @property
     def residual(self) -> float:
+        """Final scaled residual ||D R||_inf (of the last Newton step, else recomputed)."""
         return self.history[-1].residual if self.history else scaled_norm(self.disc, residual(self.disc, self.U, self.flow))
 
     @property
     def converged(self) -> bool:
+        """Always True: a SteadyFlow is only made from a converged solve."""
         return True  # solve_steady raises otherwise
 
     @property
     def n_unknowns(self) -> int:
+        """Number of unknowns n + 1 of the discrete problem."""
         return self.disc.n_unknowns
 
     def summary(self) -> dict:
+        """Condition, loads, convergence, shocks, grid and time of the flow, as a JSON-able dict."""
         return {
             "mach": self.mach,
             "alpha": self.alpha_deg,

@@ -1,4 +1,4 @@
-"""Pitch-plunge typical section (equation (24) of ../shared/spec/equations.md) and the V-g flutter method (31).
+"""Pitch-plunge typical section (equation (24) of docs/equations.md) and the V-g flutter method (31).
 
 Conventions (the project's): lengths in chords, xi = h/c plunge of the elastic axis positive DOWN, alpha nose-up
 (radians) about the elastic axis x_ea = (1 + a)/2 chords from the leading edge; structural time tau = omega_alpha t;
@@ -23,9 +23,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import eigh
 from scipy.optimize import brentq
 
-from core.references import theodorsen_coefficients
+from .references import theodorsen_coefficients
 
 
 @dataclass(frozen=True)
@@ -86,8 +87,6 @@ class TypicalSection:
 
         Ascending. (Not the uncoupled pair (omega_h/omega_alpha, 1): x_alpha couples plunge and pitch.)
         """
-        from scipy.linalg import eigh
-
         return np.sqrt(eigh(self.stiffness_matrix, self.mass_matrix, eigvals_only=True))
 
 
@@ -170,6 +169,7 @@ class VgResult:
 
     @property
     def found(self):
+        """Whether g crosses from negative to positive on some branch (a flutter point was found)."""
         return self.flutter_branch >= 0
 
 

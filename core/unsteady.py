@@ -3,7 +3,7 @@
     (A0 + j w A1 + w^2 A2) v = b0 + j w b1 + w^2 b2,        w = omega_bar = omega c / V,
 
 for plunge (h positive down, per unit h/c) and pitch (nose-up, per radian, about ``axis`` chords from the leading
-edge), time factor exp(+j w t), lengths in chords, speeds in free-stream speed (../shared/spec/equations.md).
+edge), time factor exp(+j w t), lengths in chords, speeds in free-stream speed (docs/equations.md).
 
 The discrete unsteady system (the ALE weak form of (1)-(2) on a grid X(t) that moves with the airfoil near it and is
 fixed in the far field, :func:`core.grid.blending`) is written as  R = K(V, dV/dt, X, dX/dt) - d/dt M(V, dV/dt, X, dX/dt)
@@ -44,12 +44,15 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import elements
+from .conventions import MOTIONS
+from .eigenmodes import QuadraticPencil
 from .far_field import FarField, WakeSheet, edge_residual, far_field, wake_sheet
 from .grid import blending
 from .steady import SteadyFlow, switch
@@ -59,7 +62,6 @@ __all__ = [
     "frequency_response", "unsteady_solution", "rigid_displacement",
 ]
 
-MOTIONS = ("plunge", "pitch")
 _H = 1e-30  # complex step
 WAKE_GROWTH = 1.3  # spacing ratio of the wake continued beyond the grid (few unknowns: each adds a real eigenvalue -2/tau)
 
@@ -112,14 +114,17 @@ class UnsteadySystem:
 
     @property
     def size(self) -> int:
+        """Number N of unsteady unknowns: Phi at the distinct nodes plus one jump per wake node."""
         return self.n + self.wake.m
 
     @property
     def disc(self):
+        """The steady Discretisation of the mean flow."""
         return self.steady.disc
 
     @property
     def flow(self):
+        """The FlowCondition of the mean flow."""
         return self.steady.flow
 
     # -- state vectors ----------------------------------------------------------------------------------------
@@ -129,6 +134,7 @@ class UnsteadySystem:
         return np.concatenate([U[: self.n], np.full(self.wake.m, U[self.n])])
 
     def element_values(self, V) -> np.ndarray:
+        """Phi at the four nodes of every element, (ne, 4), the cut nodes with their wake jump of V included."""
         d = self.disc
         return V[d.dof] + d.cut * V[self.n + self.jloc]
 
@@ -139,6 +145,7 @@ class UnsteadySystem:
         return V[g.node_ids] + g.cut_sign * V[self.n + j]
 
     def element_coords(self, X):
+        """(xe, ye), each (ne, 4): the coordinates of X = (x, y) grid arrays at the nodes of every element."""
         eg = self.disc.grid.elements
         return X[0].ravel()[eg], X[1].ravel()[eg]
 
@@ -285,8 +292,13 @@ def make_system(steady: SteadyFlow, wake_length: float = 1000.0, wake_growth: fl
 
 @dataclass(frozen=True)
 class LinearOperators:
-    """A0, A1, A2 (real CSR, N x N), per motion the right-hand sides (b0, b1, b2), and the load operators
-    ``y = T0 v + j w T1 v + d0 + j w d1`` (y = [c_l, c_m], c_m about the pitch axis ``axis``)."""
+    """The full-order model of one linearised case, equation (7): A0, A1, A2 (real CSR, N x N), per motion the
+    right-hand sides (b0, b1, b2), and the load operators ``y = T0 v + j w T1 v + d0 + j w d1`` (y = [c_l, c_m],
+    c_m about the pitch axis ``axis``).
+
+    What the reductors need is handed out in one form (inputs in the order MOTIONS, outputs in the order OUTPUTS of
+    core.conventions): :attr:`pencil` Q(lam) = A0 + lam A1 - lam^2 A2 (lam = j w), :attr:`inputs` b (3, N, 2),
+    :attr:`output_operators` (T0, T1) and :attr:`feedthrough` D (3, 2, 2)."""
 
     system: UnsteadySystem = field(repr=False)
     axis: float
@@ -302,16 +314,43 @@ class LinearOperators:
 
     @property
     def size(self) -> int:
+        """Order N of the full-order model (7)."""
         return self.A0.shape[0]
 
     @property
     def steady(self) -> SteadyFlow:
+        """The steady flow this case is linearised about."""
         return self.system.steady
 
+    @cached_property
+    def pencil(self) -> QuadraticPencil:
+        """The quadratic pencil Q(lam) = A0 + lam A1 - lam^2 A2 of (7), lam = j omega_bar (built once)."""
+        return QuadraticPencil(self.A0, self.A1, self.A2)
+
+    @cached_property
+    def inputs(self) -> np.ndarray:
+        """Right-hand sides b (3, N, 2): the coefficients of 1, j w and w^2 of (7), per motion in the order MOTIONS."""
+        return np.stack([self.b[m] for m in MOTIONS], -1)
+
+    @property
+    def output_operators(self) -> tuple[np.ndarray, np.ndarray]:
+        """(T0, T1), each (2, N): the loads [c_l, c_m] are T0 v + j w T1 v plus the feedthrough."""
+        return self.T0, self.T1
+
+    @cached_property
+    def feedthrough(self) -> np.ndarray:
+        """D (3, 2, 2): the loads' direct dependence on the motion, D0 + j w D1 + w^2 D2 (D2 = 0), [output, motion]."""
+        D = np.zeros((3, 2, 2))
+        for k, m in enumerate(MOTIONS):
+            D[0, :, k], D[1, :, k] = self.d[m]
+        return D
+
     def matrix(self, omega: float) -> sp.csc_matrix:
+        """A0 + j omega A1 + omega^2 A2 = Q(j omega) at the reduced frequency omega, complex CSC."""
         return (self.A0 + (1j * omega) * self.A1 + omega**2 * self.A2).tocsc()
 
     def rhs(self, motion: str, omega: float) -> np.ndarray:
+        """Right-hand side b0 + j omega b1 + omega^2 b2 of (7) for a unit motion at the reduced frequency omega."""
         b0, b1, b2 = self.b[motion]
         return b0 + 1j * omega * b1 + omega**2 * b2
 
@@ -508,9 +547,11 @@ class FrequencyResponse:
 
     @property
     def seconds_per_frequency(self) -> float:
+        """Wall time per reduced frequency (seconds over the number of frequencies)."""
         return self.seconds / max(1, self.omega.size)
 
     def to_json(self) -> dict:
+        """Motion, axis, omega, c_l and c_m as [re, im] pairs, method and timings, as a JSON-able dict (no states)."""
         return {
             "motion": self.motion, "axis": self.axis, "omega": self.omega.tolist(),
             "cl": [[float(c.real), float(c.imag)] for c in self.cl],
@@ -520,6 +561,7 @@ class FrequencyResponse:
 
 
 def check_frequencies(omega) -> np.ndarray:
+    """omega as a 1-d float array; ValueError unless it is non-empty, finite and >= 0."""
     w = np.atleast_1d(np.asarray(omega, float))
     if w.size == 0:
         raise ValueError("no reduced frequencies given")
@@ -571,6 +613,7 @@ class UnsteadySolution:
 
 
 def unsteady_solution(ops: LinearOperators, motion: str, omega: float) -> UnsteadySolution:
+    """Direct solution of (7) for one unit motion at one reduced frequency: potential, surface Cp, c_l and c_m."""
     Motion(motion)
     om = float(check_frequencies(omega)[0])
     v = spla.splu(ops.matrix(om), permc_spec="MMD_AT_PLUS_A").solve(ops.rhs(motion, om))

@@ -1,4 +1,4 @@
-"""``python -m explorer`` runs the ``eigenfoil`` command line."""
-from explorer.cli import main
+"""``python -m eigenfoil.explorer`` runs the ``eigenfoil`` command line."""
+from eigenfoil.explorer.cli import main
 
 raise SystemExit(main())

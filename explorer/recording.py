@@ -2,7 +2,7 @@
 streaming to a local web viewer.
 
 Entity tree of a single-case recording (``root`` = "case"; all lengths in chords, conventions of
-../shared/spec/equations.md):
+docs/conventions.md):
 
     case/info                          TextDocument (markdown): case parameters, versions, timings, colour scales
     case/grid/lines                    LineStrips3D: the i and j lines of the O-grid (z = 0)
@@ -63,14 +63,21 @@ import math
 import os
 import platform
 import shutil
-import socket
 import subprocess
 import tempfile
 import time
+from importlib.metadata import PackageNotFoundError, version as distribution_version
 from pathlib import Path
-from urllib.parse import quote
 
 import numpy as np
+import scipy
+
+from eigenfoil.core.eigenmodes import Box, Circle
+from eigenfoil.core.files import atomic_write
+
+from .rerun_plots import log_plot, nice_ticks
+from .scene import (diverging_colours, grid_triangles, grid_vertices, mach_colours, mach_range,
+                    sequential_colours)
 
 APP_ID = "eigenfoil"
 
@@ -88,11 +95,6 @@ MOTIONS = ("plunge", "pitch")
 OUTPUTS = ("cl_re", "cl_im", "cm_re", "cm_im")
 METHOD_COLOURS = {"direct": (20, 20, 20), "eigenmode": (31, 119, 180), "arnoldi": (230, 110, 20)}
 
-# Colour scales (stated in the info panel and drawn as a colour bar)
-_BLUE, _WHITE, _RED = np.array([59, 76, 192.0]), np.array([242, 242, 242.0]), np.array([180, 4, 38.0])
-_VIRIDIS = np.array([[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]], float)
-
-
 class RecordingError(Exception):
     """A recording cannot be written (bad path, viewer failure); str(e) is one line."""
 
@@ -101,47 +103,13 @@ class RecordingError(Exception):
 # Colours
 # ----------------------------------------------------------------------------------------------------------------------
 
-def _ramp(t, anchors) -> np.ndarray:
-    """Piecewise-linear colour ramp through the anchors for t in [0, 1]: (..., 3) uint8."""
-    t = np.clip(np.nan_to_num(np.asarray(t, float), nan=0.0), 0.0, 1.0)
-    x = np.linspace(0.0, 1.0, len(anchors))
-    rgb = np.stack([np.interp(t, x, anchors[:, c]) for c in range(3)], axis=-1)
-    return np.round(rgb).astype(np.uint8)
 
-
-def mach_range(max_mach: float) -> tuple[float, float]:
-    """The colour range of the Mach field: 0 to max(1.2, max Mach rounded up to 0.1)."""
-    return 0.0, max(1.2, math.ceil(10.0 * float(max_mach) - 1e-9) / 10.0)
-
-
-def mach_colours(m, hi: float) -> np.ndarray:
-    """Diverging at the sonic value: blue (M = 0) -> white (M = 1) -> red (M = hi)."""
-    m = np.asarray(m, float)
-    lo_t = np.clip(m, 0.0, 1.0)
-    hi_t = np.clip((m - 1.0) / max(hi - 1.0, 1e-12), 0.0, 1.0)
-    sub = _BLUE + (_WHITE - _BLUE) * lo_t[..., None]
-    sup = _WHITE + (_RED - _WHITE) * hi_t[..., None]
-    return np.round(np.where((m <= 1.0)[..., None], sub, sup)).astype(np.uint8)
-
-
-def diverging_colours(v, scale: float) -> np.ndarray:
-    """Blue (-scale) -> white (0) -> red (+scale)."""
-    t = np.clip(np.asarray(v, float) / (scale if scale > 0 else 1.0), -1.0, 1.0)
-    neg = _WHITE + (_BLUE - _WHITE) * (-np.minimum(t, 0.0))[..., None]
-    pos = _WHITE + (_RED - _WHITE) * np.maximum(t, 0.0)[..., None]
-    return np.round(np.where((t < 0)[..., None], neg, pos)).astype(np.uint8)
-
-
-def sequential_colours(v, lo: float, hi: float) -> np.ndarray:
-    """Viridis-like ramp over [lo, hi] (used for reduced velocity)."""
-    return _ramp((np.asarray(v, float) - lo) / (hi - lo if hi > lo else 1.0), _VIRIDIS)
-
-
-def _seq(value: float) -> int:
+def sequence_of(value: float) -> int:
+    """The sequence number of a real parameter on its timeline: round(TIMELINE_SCALE value)."""
     return int(round(TIMELINE_SCALE * float(value)))
 
 
-def _plane(z) -> np.ndarray:
+def plane(z) -> np.ndarray:
     """Complex values as 2D-view positions (Re, -Im): the 2D view's y axis points down, so Im points up."""
     z = np.asarray(z, complex).ravel()
     return np.stack([z.real, -z.imag], axis=1)
@@ -150,14 +118,6 @@ def _plane(z) -> np.ndarray:
 # ----------------------------------------------------------------------------------------------------------------------
 # Logging functions: each takes the RecordingStream, the solver's result object and the entity root
 # ----------------------------------------------------------------------------------------------------------------------
-
-def _triangles(grid) -> np.ndarray:
-    q = grid.elements
-    return np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]]).astype(np.uint32)
-
-
-def _vertices(grid) -> np.ndarray:
-    return np.stack([grid.x.ravel(), grid.y.ravel(), np.zeros(grid.x.size)], axis=1)
 
 
 def log_grid(rec, grid, root: str = "case", static: bool = True) -> None:
@@ -178,7 +138,7 @@ def log_mesh_topology(rec, path: str, grid) -> None:
     """Static vertex positions and triangles of a grid mesh whose colours change along a timeline."""
     import rerun as rr
 
-    rec.log(path, rr.Mesh3D.from_fields(vertex_positions=_vertices(grid), triangle_indices=_triangles(grid)),
+    rec.log(path, rr.Mesh3D.from_fields(vertex_positions=grid_vertices(grid), triangle_indices=grid_triangles(grid)),
             static=True)
 
 
@@ -191,7 +151,7 @@ def log_steady(rec, flow, root: str = "case", static: bool = True, topology: boo
     mach = np.asarray(flow.node_mach, float)
     lo, hi = mach_range(flow.max_mach)
     colours = mach_colours(mach.ravel(), hi)
-    mesh = (rr.Mesh3D(vertex_positions=_vertices(grid), triangle_indices=_triangles(grid), vertex_colors=colours)
+    mesh = (rr.Mesh3D(vertex_positions=grid_vertices(grid), triangle_indices=grid_triangles(grid), vertex_colors=colours)
             if topology else rr.Mesh3D.from_fields(vertex_colors=colours))
     rec.log(f"{root}/steady/mach", mesh,
             rr.AnyValues(mach=mach.ravel(), colour_range=[lo, hi], max_mach=flow.max_mach), static=static)
@@ -277,7 +237,7 @@ class NewtonLogger:
 
     def next_point(self, mach: float) -> None:
         self.base = self.last
-        self.mach_seq = _seq(mach)
+        self.mach_seq = sequence_of(mach)
 
     def __call__(self, step) -> None:
         import rerun as rr
@@ -311,7 +271,7 @@ class KrylovLogger:
         if progress.stage != "iterate":
             lam = np.asarray(progress.eigenvalues, complex)
             self.rec.log(f"{self.root}/spectrum/krylov",
-                         rr.Points2D(_plane(lam), radii=rr.Radius.ui_points(3.0), colors=[(120, 120, 120)]),
+                         rr.Points2D(plane(lam), radii=rr.Radius.ui_points(3.0), colors=[(120, 120, 120)]),
                          rr.AnyValues(stage=progress.stage, round=int(progress.round), re=lam.real, im=lam.imag))
         self.rec.reset_time()
         if self.chain is not None:
@@ -330,14 +290,13 @@ def _axis_ticks(rec, path: str, span: float, static: bool) -> None:
                               show_labels=True), static=static)
 
 
-def _region_outline(region) -> np.ndarray | None:
-    from core.eigenmodes import Box, Circle
-
+def region_outline(region) -> np.ndarray | None:
+    """The outline of a Circle or Box region as 2D-view points (None for a Count region)."""
     if isinstance(region, Circle):
         t = np.linspace(0.0, 2 * np.pi, 181)
-        return _plane(region.center + region.radius * np.exp(1j * t))
+        return plane(region.center + region.radius * np.exp(1j * t))
     if isinstance(region, Box):
-        return _plane([complex(region.x0, region.y0), complex(region.x1, region.y0), complex(region.x1, region.y1),
+        return plane([complex(region.x0, region.y0), complex(region.x1, region.y0), complex(region.x1, region.y1),
                        complex(region.x0, region.y1), complex(region.x0, region.y0)])
     return None
 
@@ -349,11 +308,11 @@ def log_spectrum(rec, spectrum, root: str = "case", static: bool = True, ritz=No
     lam = np.asarray(spectrum.eigenvalues, complex)
     region = spectrum.region
     rec.log(f"{root}/spectrum/eigenvalues",
-            rr.Points2D(_plane(lam), radii=rr.Radius.ui_points(4.0), colors=[(31, 119, 180)]),
+            rr.Points2D(plane(lam), radii=rr.Radius.ui_points(4.0), colors=[(31, 119, 180)]),
             rr.AnyValues(re=lam.real, im=lam.imag, residual=np.asarray(spectrum.residuals, float),
                          complete=bool(spectrum.complete), reason=str(spectrum.reason)),
             static=static)
-    outline = _region_outline(region)
+    outline = region_outline(region)
     if outline is not None:
         rec.log(f"{root}/spectrum/region",
                 rr.LineStrips2D([outline], colors=[(60, 160, 60)], radii=rr.Radius.ui_points(1.0),
@@ -361,7 +320,7 @@ def log_spectrum(rec, spectrum, root: str = "case", static: bool = True, ritz=No
                 static=static)
     s = complex(spectrum.sigma)
     rec.log(f"{root}/spectrum/shift",
-            rr.Points2D(_plane([s]), radii=rr.Radius.ui_points(6.0), colors=[(60, 160, 60)],
+            rr.Points2D(plane([s]), radii=rr.Radius.ui_points(6.0), colors=[(60, 160, 60)],
                         labels=[f"shift {s.real:g}{s.imag:+g}j"], show_labels=True),
             rr.AnyValues(re=s.real, im=s.imag), static=static)
     span = max(1.0, float(np.max(np.abs(lam))) if lam.size else 1.0)
@@ -373,7 +332,7 @@ def log_spectrum(rec, spectrum, root: str = "case", static: bool = True, ritz=No
     if ritz is not None:
         r = np.asarray(ritz, complex)
         rec.log(f"{root}/spectrum/ritz",
-                rr.Points2D(_plane(r), radii=rr.Radius.ui_points(3.0), colors=[(230, 110, 20)]),
+                rr.Points2D(plane(r), radii=rr.Radius.ui_points(3.0), colors=[(230, 110, 20)]),
                 rr.AnyValues(re=r.real, im=r.imag), static=static)
 
 
@@ -390,7 +349,7 @@ def log_modes(rec, ops, spectrum, n_modes: int, phases: int = 16, root: str = "c
     import rerun as rr
 
     grid = ops.steady.grid
-    verts, tris = _vertices(grid), _triangles(grid)
+    verts, tris = grid_vertices(grid), grid_triangles(grid)
     lam = np.asarray(spectrum.eigenvalues, complex)
     picked = list(range(min(int(n_modes), lam.size)))
     if not picked:
@@ -408,7 +367,7 @@ def log_modes(rec, ops, spectrum, n_modes: int, phases: int = 16, root: str = "c
         rec.log(f"{root}/modes/shape", rr.Mesh3D.from_fields(vertex_colors=diverging_colours(f.real, scale)),
                 rr.AnyValues(mode_re=f.real, mode_im=f.imag, eigenvalue_re=lam[k].real, eigenvalue_im=lam[k].imag))
         rec.log(f"{root}/spectrum/selected",
-                rr.Points2D(_plane([lam[k]]), radii=rr.Radius.ui_points(8.0), colors=[(220, 20, 20)],
+                rr.Points2D(plane([lam[k]]), radii=rr.Radius.ui_points(8.0), colors=[(220, 20, 20)],
                             labels=[label], show_labels=True))
         rec.reset_time()
         path = f"{root}/modes/phase/mode_{k:02d}"
@@ -421,88 +380,12 @@ def log_modes(rec, ops, spectrum, n_modes: int, phases: int = 16, root: str = "c
     return picked
 
 
-# ----------------------------------------------------------------------------------------------------------------------
-# Static x-y plots drawn in a 2D view (visible whatever the timeline; the time-series views need their timeline)
-# ----------------------------------------------------------------------------------------------------------------------
-
-PLOT_W, PLOT_H = 1.6, 1.0
-PLOT_BOUNDS = ([-0.34, PLOT_W + 0.78], [-PLOT_H - 0.2, 0.26])  # (x_range, y_range) of a plot's 2D view
-
-
-def nice_ticks(lo: float, hi: float, n: int = 5) -> np.ndarray:
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        lo, hi = -1.0, 1.0
-    if hi - lo <= 1e-12 * max(1.0, abs(lo), abs(hi)):
-        lo, hi = lo - 0.5 * max(1.0, abs(lo)), hi + 0.5 * max(1.0, abs(hi))
-    raw = (hi - lo) / n
-    mag = 10.0 ** math.floor(math.log10(raw))
-    step = next(f * mag for f in (1.0, 2.0, 2.5, 5.0, 10.0) if f * mag >= raw * (1 - 1e-9))
-    t0 = math.floor(lo / step + 1e-9) * step
-    t1 = math.ceil(hi / step - 1e-9) * step
-    return np.round(np.arange(t0, t1 + 0.5 * step, step), 12)
-
-
-def log_plot(rec, path: str, series: list[dict], x_label: str, y_label: str, static: bool = True) -> None:
-    """An x-y plot drawn with 2D primitives: frame, grid, tick labels, axis labels, legend, and one LineStrips2D
-    (style 'line') or Points2D (style 'points') per series at path/series/NAME. series: dicts with name, x, y,
-    colour, style. The data coordinates are mapped to a PLOT_W x PLOT_H box (y up: the view's y axis points down);
-    each series also carries its exact x, y as AnyValues."""
-    import rerun as rr
-
-    xs = np.concatenate([np.asarray(d["x"], float) for d in series]) if series else np.zeros(0)
-    ys = np.concatenate([np.asarray(d["y"], float) for d in series]) if series else np.zeros(0)
-    ok = np.isfinite(xs) & np.isfinite(ys)
-    xt = nice_ticks(float(xs[ok].min()) if ok.any() else 0.0, float(xs[ok].max()) if ok.any() else 1.0)
-    yt = nice_ticks(float(ys[ok].min()) if ok.any() else 0.0, float(ys[ok].max()) if ok.any() else 1.0)
-    x0, x1, y0, y1 = xt[0], xt[-1], yt[0], yt[-1]
-
-    def X(x):
-        return (np.asarray(x, float) - x0) / (x1 - x0) * PLOT_W
-
-    def Y(y):
-        return -(np.asarray(y, float) - y0) / (y1 - y0) * PLOT_H
-
-    grey, light = (60, 60, 60), (215, 215, 215)
-    grid = [[[X(t), 0.0], [X(t), -PLOT_H]] for t in xt[1:-1]] + [[[0.0, Y(t)], [PLOT_W, Y(t)]] for t in yt[1:-1]]
-    if grid:
-        rec.log(f"{path}/grid", rr.LineStrips2D(grid, colors=[light], radii=rr.Radius.ui_points(0.5)), static=static)
-    rec.log(f"{path}/frame", rr.LineStrips2D([[[0, 0], [PLOT_W, 0], [PLOT_W, -PLOT_H], [0, -PLOT_H], [0, 0]]],
-                                             colors=[grey], radii=rr.Radius.ui_points(1.0)), static=static)
-    fmt = lambda t: f"{t:.4g}"  # noqa: E731
-    ticks = np.concatenate([np.stack([X(xt), np.full(xt.size, 0.06)], 1), np.stack([np.full(yt.size, -0.13), Y(yt)], 1)])
-    rec.log(f"{path}/ticks", rr.Points2D(ticks, radii=rr.Radius.ui_points(0.1), colors=[grey],
-                                         labels=[fmt(t) for t in xt] + [fmt(t) for t in yt], show_labels=True),
-            static=static)
-    rec.log(f"{path}/axis_labels", rr.Points2D([[0.5 * PLOT_W, 0.17], [0.5 * PLOT_W, -PLOT_H - 0.1]],
-                                               radii=rr.Radius.ui_points(0.1), colors=[grey],
-                                               labels=[x_label, y_label], show_labels=True), static=static)
-    legend_pos, legend_lab, legend_col = [], [], []
-    for k, d in enumerate(series):
-        x, y = np.asarray(d["x"], float), np.asarray(d["y"], float)
-        good = np.isfinite(x) & np.isfinite(y)
-        pts = np.stack([X(x[good]), Y(y[good])], 1)
-        name = d["name"]
-        key = name.replace(" ", "_").replace("/", "_")
-        col = tuple(int(c) for c in d["colour"])
-        if d.get("style", "line") == "line":
-            arch = rr.LineStrips2D([pts], colors=[col], radii=rr.Radius.ui_points(d.get("width", 1.5)))
-        else:
-            arch = rr.Points2D(pts, colors=[col], radii=rr.Radius.ui_points(d.get("width", 2.5)))
-        rec.log(f"{path}/series/{key}", arch, rr.AnyValues(x=x, y=y, name=name), static=static)
-        legend_pos.append([PLOT_W + 0.4, -PLOT_H + 0.04 + 0.11 * k])
-        legend_lab.append(name)
-        legend_col.append(col)
-    if series:
-        rec.log(f"{path}/legend", rr.Points2D(legend_pos, colors=legend_col, radii=rr.Radius.ui_points(4.0),
-                                              labels=legend_lab, show_labels=True), static=static)
-
-
 def log_response(rec, omega, responses: dict, root: str = "case") -> None:
     """Frequency responses on the omega_bar timeline. responses: {method: {motion: (cl (F,), cm (F,))}}, complex."""
     import rerun as rr
 
     w = np.asarray(omega, float)
-    seq = np.array([_seq(v) for v in w])
+    seq = np.array([sequence_of(v) for v in w])
     if np.unique(seq).size != seq.size:
         raise RecordingError(f"reduced frequencies closer than 1/{TIMELINE_SCALE} cannot share the "
                              f"{TL_OMEGA} timeline")
@@ -553,7 +436,7 @@ def log_locus(rec, locus, root: str = "case", static: bool = True, timelines: bo
     structural = np.asarray(locus.branch_is_structural, bool)
     rec.log(f"{root}/locus", rr.AnyValues(u_bar=u, structural_branches=np.flatnonzero(structural)), static=static)
     for b in range(ev.shape[1]):
-        pos = _plane(ev[:, b])
+        pos = plane(ev[:, b])
         segs = np.stack([pos[:-1], pos[1:]], axis=1)
         rec.log(f"{root}/locus/branch_{b:02d}",
                 rr.LineStrips2D(segs, colors=cols, radii=rr.Radius.ui_points(2.0 if structural[b] else 1.0)),
@@ -563,7 +446,7 @@ def log_locus(rec, locus, root: str = "case", static: bool = True, timelines: bo
     if f is not None:
         lam = complex(f.eigenvalue) if f.eigenvalue != 0 else complex(0.0, f.frequency_ratio)
         rec.log(f"{root}/locus/flutter",
-                rr.Points2D(_plane([lam]), radii=rr.Radius.ui_points(9.0), colors=[(220, 20, 20)],
+                rr.Points2D(plane([lam]), radii=rr.Radius.ui_points(9.0), colors=[(220, 20, 20)],
                             labels=[f"flutter u_bar = {f.reduced_velocity:.4g}, omega/omega_alpha = "
                                     f"{f.frequency_ratio:.4g}"], show_labels=True),
                 rr.AnyValues(reduced_velocity=f.reduced_velocity, speed_index=f.speed_index,
@@ -578,7 +461,7 @@ def log_locus(rec, locus, root: str = "case", static: bool = True, timelines: bo
     _axis_ticks(rec, f"{root}/locus/axes/ticks", span, static)
     if not timelines:
         return
-    seq = np.array([_seq(v) for v in u])
+    seq = np.array([sequence_of(v) for v in u])
     if np.unique(seq).size != seq.size:
         raise RecordingError(f"reduced velocities closer than 1/{TIMELINE_SCALE} cannot share the {TL_UBAR} timeline")
     shown = [b for b in range(ev.shape[1]) if structural[b]]
@@ -591,7 +474,7 @@ def log_locus(rec, locus, root: str = "case", static: bool = True, timelines: bo
             rec.send_columns(path, indexes=[rr.TimeColumn(TL_UBAR, sequence=seq)],
                              columns=rr.Scalars.columns(scalars=np.asarray(v, float)))
     rec.send_columns(f"{root}/locus/current", indexes=[rr.TimeColumn(TL_UBAR, sequence=seq)],
-                     columns=rr.Points2D.columns(positions=_plane(ev[:, shown]).reshape(-1, 2)).partition(
+                     columns=rr.Points2D.columns(positions=plane(ev[:, shown]).reshape(-1, 2)).partition(
                          [len(shown)] * u.size))
 
 
@@ -603,7 +486,7 @@ def log_boundary_point(rec, mach: float, case=None, spectrum=None, message: str 
     point failed (message says why)."""
     import rerun as rr
 
-    rec.set_time(TL_MACH, sequence=_seq(mach))
+    rec.set_time(TL_MACH, sequence=sequence_of(mach))
     rec.log(f"{boundary_root}/status", rr.TextDocument(f"M = {mach:g}: {message}"))
     if case is None:  # nothing of an earlier point may show at this Mach number
         for sub in ("steady", "plots", "spectrum", "locus"):
@@ -615,7 +498,7 @@ def log_boundary_point(rec, mach: float, case=None, spectrum=None, message: str 
             log_spectrum(rec, spectrum, root=root, static=False, ritz=ritz)
         elif ritz is not None:
             r = np.asarray(ritz, complex)
-            rec.log(f"{root}/spectrum/ritz", rr.Points2D(_plane(r), radii=rr.Radius.ui_points(3.0),
+            rec.log(f"{root}/spectrum/ritz", rr.Points2D(plane(r), radii=rr.Radius.ui_points(3.0),
                                                         colors=[(230, 110, 20)]), rr.AnyValues(re=r.real, im=r.imag))
         log_locus(rec, case.locus, root=root, static=False, timelines=False)
         f = case.flutter
@@ -644,55 +527,13 @@ def log_boundary(rec, points: list[dict], boundary_root: str = "boundary") -> No
                    "width": 4.0}], "free-stream Mach number", label)
 
 
-def boundary_blueprint(root: str = "case", boundary_root: str = "boundary", mach_range=None, spectrum_bounds=None,
-                       locus_bounds=None):
-    """The default layout of a boundary recording: the boundary plots on top, the current Mach point's Mach field,
-    Cp, eigenvalues and root locus below (scrub the mach_x1000 timeline), the info panel on the right."""
-    import rerun.blueprint as rrb
-
-    white = (255, 255, 255)
-    top = rrb.Horizontal(
-        rrb.Tabs(_plot_view("Flutter speed index vs Mach", f"{boundary_root}/plots/speed_index"),
-                 rrb.TimeSeriesView(name="speed index (timeline mach_x1000)", origin="/",
-                                    contents=[f"{boundary_root}/speed_index"], **_time_axis(mach_range))),
-        rrb.Tabs(_plot_view("Flutter frequency ratio vs Mach", f"{boundary_root}/plots/frequency_ratio"),
-                 rrb.TimeSeriesView(name="omega/omega_alpha (timeline mach_x1000)", origin="/",
-                                    contents=[f"{boundary_root}/frequency_ratio"], **_time_axis(mach_range))),
-        rrb.TextDocumentView(name="Point status", origin=f"{boundary_root}/status"),
-        column_shares=[3, 3, 2],
-    )
-
-    def bounds(b):
-        return {} if b is None else {"visual_bounds": rrb.VisualBounds2D(x_range=list(b[0]), y_range=list(b[1]))}
-
-    point = rrb.Horizontal(
-        rrb.Spatial3DView(name="Local Mach number (current Mach point)", origin="/",
-                          contents=[f"{root}/steady/mach", f"{root}/steady/mach_scale/**", f"{root}/grid/airfoil"],
-                          eye_controls=_eye((0.5, -0.3), 1.6), background=white),
-        _plot_view("-Cp against x/c (current Mach point)", f"{root}/plots/cp"),
-        rrb.Spatial2DView(name="Eigenvalues and Ritz values (Im up)", origin="/", background=white,
-                          contents=[f"{root}/spectrum/**", f"- {root}/spectrum/krylov/**", f"- {root}/spectrum/krylov"],
-                          **bounds(spectrum_bounds)),
-        rrb.Spatial2DView(name="Root locus (current Mach point)", origin="/", background=white,
-                          contents=[f"{root}/locus/**"], **bounds(locus_bounds)),
-    )
-    return rrb.Blueprint(
-        rrb.Horizontal(rrb.Vertical(top, point), rrb.TextDocumentView(name="Boundary", origin=f"{root}/info"),
-                       column_shares=[5, 1]),
-        rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(state="expanded", timeline=TL_MACH),
-    )
-
-
 def versions() -> dict:
+    """Versions of eigenfoil (and its git commit), Python, numpy, scipy and rerun-sdk, for the info panel."""
     import rerun
-    import scipy
 
     try:
-        from importlib.metadata import version
-
-        ef = version("eigenfoil")
-    except Exception:
+        ef = distribution_version("eigenfoil")
+    except PackageNotFoundError:
         ef = "unknown"
     commit = "unknown"
     try:
@@ -741,124 +582,6 @@ VIEW_NOTES = [
     "velocity u_bar = V/(b omega_alpha) from dark violet (low) to yellow (high); the red dot is the flutter point; "
     "damping and frequency against u_bar on the timeline u_bar_x1000 (1000 u_bar).",
 ]
-
-
-# ----------------------------------------------------------------------------------------------------------------------
-# Blueprint
-# ----------------------------------------------------------------------------------------------------------------------
-
-def _eye(target=(0.5, 0.0), distance=2.6):
-    import rerun.blueprint as rrb
-
-    return rrb.EyeControls3D(position=(target[0], target[1], distance), look_target=(target[0], target[1], 0.0),
-                             eye_up=(0.0, 1.0, 0.0))
-
-
-def _time_axis(seq_range) -> dict:
-    """axis_x of a time-series view showing the whole (lo, hi) range of a sequence timeline."""
-    import rerun.blueprint as rrb
-    from rerun.encodings import TimeRange, TimeRangeBoundary
-
-    if seq_range is None:
-        return {}
-    lo, hi = (int(v) for v in seq_range)
-    return {"axis_x": rrb.TimeAxis(view_range=TimeRange(start=TimeRangeBoundary.absolute(seq=lo),
-                                                        end=TimeRangeBoundary.absolute(seq=hi)))}
-
-
-def _plot_view(name: str, origin: str):
-    import rerun.blueprint as rrb
-
-    return rrb.Spatial2DView(name=name, origin=origin, background=(255, 255, 255),
-                             visual_bounds=rrb.VisualBounds2D(x_range=PLOT_BOUNDS[0], y_range=PLOT_BOUNDS[1]))
-
-
-def case_blueprint(root: str = "case", modes: list[int] = (), has_locus: bool = True, motions=MOTIONS,
-                   methods=("direct", "eigenmode", "arnoldi"), spectrum_bounds=None,
-                   locus_bounds=None, u_range=None, omega_range=None):
-    """The default layout of a case. Everything a user needs first is visible without clicking: the views of the
-    first tab of every group show static data, or data on the default timeline (u_bar_x1000, which drives the
-    damping, frequency and current-eigenvalue views of the root locus). Rows: flow (Mach field, Cp, grid, Newton);
-    spectrum and modes (static real parts; tabs for the mode and phase timelines); frequency responses (static
-    plots; tabs with the omega_bar_x1000 time series); root locus. The info panel is on the right."""
-    import rerun.blueprint as rrb
-
-    white = (255, 255, 255)
-    mach_view = rrb.Spatial3DView(name="Local Mach number", origin="/",
-                                  contents=[f"{root}/steady/mach", f"{root}/steady/mach_scale/**",
-                                            f"{root}/grid/airfoil"],
-                                  eye_controls=_eye((0.5, -0.3), 1.6), background=white)
-    grid_view = rrb.Spatial3DView(name="O-grid", origin="/", contents=[f"{root}/grid/**"],
-                                  eye_controls=_eye((0.5, 0.0), 2.2), background=white)
-    cp_view = _plot_view("Surface pressure: -Cp against x/c", f"{root}/plots/cp")
-    newton = rrb.Tabs(_plot_view("Newton history", f"{root}/plots/newton"),
-                      rrb.TimeSeriesView(name="Newton (timeline newton_step)", origin=f"{root}/steady/newton"))
-    spec_kwargs = {}
-    if spectrum_bounds is not None:
-        spec_kwargs["visual_bounds"] = rrb.VisualBounds2D(x_range=list(spectrum_bounds[0]),
-                                                          y_range=list(spectrum_bounds[1]))
-    spec_view = rrb.Spatial2DView(name="Eigenvalues (Im up)", origin="/", background=white,
-                                  contents=[f"{root}/spectrum/**", f"- {root}/spectrum/krylov/**",
-                                            f"- {root}/spectrum/krylov"], **spec_kwargs)
-    krylov_view = rrb.Spatial2DView(name="Krylov rounds (timeline krylov_event)", origin="/", background=white,
-                                    contents=[f"{root}/spectrum/krylov", f"{root}/spectrum/region",
-                                              f"{root}/spectrum/axes", f"{root}/spectrum/shift"], **spec_kwargs)
-
-    def mode_view(name, entity):
-        return rrb.Spatial3DView(name=name, origin="/", contents=[entity, f"{root}/grid/airfoil"],
-                                 eye_controls=_eye((0.5, 0.0), 3.0), background=white)
-
-    mode_tabs = [mode_view(f"mode {k}", f"{root}/modes/mode_{k:02d}") for k in modes]
-    if modes:
-        mode_tabs.append(mode_view("modes (timeline mode)", f"{root}/modes/shape"))
-        mode_tabs += [mode_view(f"mode {k} (timeline phase)", f"{root}/modes/phase/mode_{k:02d}") for k in modes]
-    rows = [
-        rrb.Horizontal(mach_view, cp_view, grid_view, newton, column_shares=[3, 3, 2, 2]),
-        rrb.Horizontal(rrb.Tabs(spec_view, krylov_view), *([rrb.Tabs(*mode_tabs)] if mode_tabs else []),
-                       column_shares=[1, 1][:1 + bool(mode_tabs)]),
-    ]
-    resp = []
-    for motion in motions:
-        for q in ("cl", "cm"):
-            title = f"{motion}: {'c_l' if q == 'cl' else 'c_m'}"
-            resp.append(rrb.Tabs(
-                _plot_view(f"{title} vs omega_bar", f"{root}/plots/response/{motion}_{q}"),
-                rrb.TimeSeriesView(name=f"{title} (timeline omega_bar_x1000)", origin="/",
-                                   contents=[f"{root}/response/{m}/{motion}/{q}_{p}" for m in methods
-                                             for p in ("re", "im")], **_time_axis(omega_range))))
-    rows.append(rrb.Horizontal(*resp))
-    if has_locus:
-        loc_kwargs = {}
-        if locus_bounds is not None:
-            loc_kwargs["visual_bounds"] = rrb.VisualBounds2D(x_range=list(locus_bounds[0]), y_range=list(locus_bounds[1]))
-        rows.append(rrb.Horizontal(
-            rrb.Spatial2DView(name="Root locus (Im = omega/omega_alpha up)", origin="/", background=white,
-                              contents=[f"{root}/locus/**", f"- {root}/locus/damping/**",
-                                        f"- {root}/locus/frequency/**"], **loc_kwargs),
-            rrb.TimeSeriesView(name="Damping Re lam_tau vs 1000 u_bar", origin=f"{root}/locus/damping",
-                               **_time_axis(u_range)),
-            rrb.TimeSeriesView(name="omega/omega_alpha vs 1000 u_bar", origin=f"{root}/locus/frequency",
-                               **_time_axis(u_range)),
-        ))
-    main = rrb.Vertical(*rows)
-    return rrb.Blueprint(
-        rrb.Horizontal(main, rrb.TextDocumentView(name="Case", origin=f"{root}/info"), column_shares=[5, 1]),
-        rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(state="expanded", timeline=TL_UBAR if has_locus else TL_MODE),
-    )
-
-
-def bounds_of(points: np.ndarray, pad: float = 0.1, min_span: float = 0.5):
-    """(x_range, y_range) of 2D positions with a margin."""
-    p = np.asarray(points, float).reshape(-1, 2)
-    p = p[np.all(np.isfinite(p), axis=1)]
-    if p.size == 0:
-        return ([-1.0, 1.0], [-1.0, 1.0])
-    lo, hi = p.min(0), p.max(0)
-    span = np.maximum(hi - lo, min_span)
-    mid = 0.5 * (lo + hi)
-    lo, hi = mid - (0.5 + pad) * span, mid + (0.5 + pad) * span
-    return ([float(lo[0]), float(hi[0])], [float(lo[1]), float(hi[1])])
 
 
 # ----------------------------------------------------------------------------------------------------------------------
@@ -938,16 +661,7 @@ class Recording:
         """Flush, copy the file next to ``path`` under a temporary name and rename it to ``path`` (atomic)."""
         self.rec.flush(timeout_sec=60.0)
         self.rec.disconnect()
-        part = self._part_file()
-        try:
-            shutil.copyfile(self.tmp, part)
-            umask = os.umask(0o022)
-            os.umask(umask)
-            os.chmod(part, 0o666 & ~umask)  # mkstemp made it 0600; a recording is meant to be shared
-            os.replace(part, self.path)
-        except BaseException:
-            part.unlink(missing_ok=True)
-            raise
+        atomic_write(self.path, self.tmp.read_bytes())
         self.committed = True
         shutil.rmtree(self.work, ignore_errors=True)
         self.seconds = time.perf_counter() - self.t0
@@ -978,121 +692,3 @@ class Clock:
             self.seconds += time.perf_counter() - t0
 
 
-def rerun_executable() -> str:
-    """The rerun CLI binary shipped in the rerun-sdk wheel (package rerun_cli)."""
-    import rerun_cli
-
-    exe = Path(rerun_cli.__file__).with_name("rerun")
-    if not exe.is_file():
-        raise RecordingError(f"the rerun CLI is missing from rerun-sdk ({exe})")
-    return str(exe)
-
-
-def port_free(port: int, host: str = "127.0.0.1") -> bool:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        try:
-            s.bind((host, port))
-        except OSError:
-            return False
-    return True
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def _listening(port: int, host: str = "127.0.0.1") -> bool:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.settimeout(0.5)
-        return s.connect_ex((host, port)) == 0
-
-
-def viewer_url(web_port: int, grpc_port: int) -> str:
-    return f"http://127.0.0.1:{web_port}/?url={quote(f'rerun+http://127.0.0.1:{grpc_port}/proxy', safe='')}"
-
-
-class WebViewer:
-    """The rerun CLI's web viewer and gRPC proxy, bound to 127.0.0.1 only (``--bind 127.0.0.1``), optionally
-    serving a file. start() waits until both ports accept connections; stop() terminates the process."""
-
-    def __init__(self, web_port: int, grpc_port: int, file: str | None = None, log=None):
-        for name, port in (("web viewer", web_port), ("gRPC", grpc_port)):
-            if not (1 <= int(port) <= 65535):
-                raise RecordingError(f"{name} port must be 1..65535, got {port}")
-        if web_port == grpc_port:
-            raise RecordingError("the web viewer and gRPC ports must differ")
-        for name, port in (("web viewer", web_port), ("gRPC", grpc_port)):
-            if not port_free(port):
-                raise RecordingError(f"{name} port {port} on 127.0.0.1 is in use; choose another")
-        self.web_port, self.grpc_port, self.file = int(web_port), int(grpc_port), file
-        self.proc: subprocess.Popen | None = None
-        self._log = log
-
-    @property
-    def url(self) -> str:
-        return viewer_url(self.web_port, self.grpc_port)
-
-    @property
-    def grpc_url(self) -> str:
-        return f"rerun+http://127.0.0.1:{self.grpc_port}/proxy"
-
-    def start(self, timeout: float = 30.0) -> "WebViewer":
-        cmd = [rerun_executable(), "--serve-web", "--bind", "127.0.0.1", "--web-viewer-port", str(self.web_port),
-               "--port", str(self.grpc_port)]
-        if self.file is not None:
-            cmd.append(str(self.file))
-        self._err = tempfile.TemporaryFile()
-        self.proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=self._err, stderr=self._err)
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < timeout:
-            if self.proc.poll() is not None:
-                raise RecordingError(f"the rerun viewer exited (code {self.proc.returncode}): {self._last_line()}")
-            if _listening(self.web_port) and _listening(self.grpc_port):
-                return self
-            time.sleep(0.1)
-        self.stop()
-        raise RecordingError(f"the rerun viewer did not start listening within {timeout:g} s")
-
-    def _last_line(self) -> str:
-        try:
-            self._err.seek(0)
-            lines = [ln for ln in self._err.read().decode(errors="replace").splitlines() if ln.strip()]
-            return " ".join(lines[-1].split()) if lines else "no output"
-        except (OSError, ValueError):
-            return "no output"
-
-    def wait(self) -> int:
-        return self.proc.wait() if self.proc is not None else 0
-
-    def stop(self) -> None:
-        if self.proc is not None and self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-        if getattr(self, "_err", None) is not None:
-            self._err.close()
-            self._err = None
-
-
-def check_rrd_file(path) -> Path:
-    """An existing, readable .rrd file (suffix and the RRF2 header), or a one-line RecordingError."""
-    p = Path(path).expanduser()
-    if not p.exists():
-        raise RecordingError(f"no such file: {str(path)!r}")
-    if p.is_dir():
-        raise RecordingError(f"{str(path)!r} is a folder, not an .rrd file")
-    if p.suffix != ".rrd":
-        raise RecordingError(f"{str(path)!r} is not an .rrd file (expected the suffix .rrd)")
-    try:
-        with open(p, "rb") as fh:
-            head = fh.read(4)
-    except OSError as exc:
-        raise RecordingError(f"cannot read {str(path)!r}: {exc.strerror or exc}") from None
-    if head != b"RRF2":
-        raise RecordingError(f"{str(path)!r} is not a Rerun recording (no RRF2 header)")
-    return p

@@ -3,11 +3,10 @@ from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from core.geometry import load_airfoil  # noqa: E402
-from core.grid import make_ogrid  # noqa: E402
-from core import steady  # noqa: E402
+from eigenfoil.core.geometry import load_airfoil
+from eigenfoil.core.grid import make_ogrid
+from eigenfoil.core import steady
 
 
 @pytest.fixture(scope="session")

@@ -1,7 +1,7 @@
 """Aeroelastic reduced-order model, root locus, flutter point, V-g cross-checks, boundaries on Dask, CLI input checks.
 
 Grids are coarse (65x25) so that the file runs in well under a minute; benchmarks/flutter.py measures the 129x51
-figures. References (../shared/notes/validation.md, ../shared/spec/equations.md):
+figures. References (docs/validation.md, docs/equations.md):
 
 * typical section a = -0.2, x_alpha = 0.1, r_alpha^2 = 0.24, mu = 20, omega_h/omega_alpha = 0.4 with Theodorsen
   aerodynamics: u_bar = 2.184, omega/omega_alpha = 0.649 (two independent codes). The full-potential chain with
@@ -25,14 +25,14 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-from core.aeroelastic import (aeroelastic_model, find_flutter, qhat_rom, rom_inputs, root_locus,  # noqa: E402
+from eigenfoil.core.aeroelastic import (aeroelastic_model, find_flutter, qhat_rom, root_locus,  # noqa: E402
                               vg_from_direct, vg_from_rom)
-from core.boundary import BoundaryCase, COLUMNS, compute_point, parse_mach, read_rows, run_boundary  # noqa: E402
-from core.case import run_case  # noqa: E402
-from core.geometry import load_airfoil  # noqa: E402
-from core.rom import arnoldi_rom  # noqa: E402
-from core.typical_section import PRESETS, TypicalSection  # noqa: E402
-from explorer.cli import main  # noqa: E402
+from eigenfoil.core.flutter_boundary import BoundarySpec, COLUMNS, compute_point, parse_mach, read_rows, run_boundary  # noqa: E402
+from eigenfoil.core.flutter_case import run_case  # noqa: E402
+from eigenfoil.core.geometry import load_airfoil  # noqa: E402
+from eigenfoil.core.reductors import arnoldi_rom  # noqa: E402
+from eigenfoil.core.typical_section import PRESETS, TypicalSection  # noqa: E402
+from eigenfoil.explorer.cli import main  # noqa: E402
 
 GRID = (65, 25)
 THEODORSEN_U = 2.184
@@ -84,7 +84,7 @@ def test_root_locus_agrees_with_vg_of_the_same_model_and_of_the_direct_response(
 @pytest.mark.parametrize("mach", [0.75, 0.8])
 def test_isogai_37_and_181_states_agree_with_the_direct_vg(mach):
     """Issue 5: NACA 64A010, alpha = 1 deg, Isogai case A, 129x51: the root loci of the Arnoldi-Ritz models with 37
-    and 181 states (shift tuned to the flutter frequency, core.case) and V-g from the direct response (a second
+    and 181 states (shift tuned to the flutter frequency, core.flutter_case) and V-g from the direct response (a second
     method on the full-order aerodynamics) give the same flutter u_bar within 0.5%. Measured (benchmarks/flutter.py
     agreement): 37 states -0.006% / +0.008%, 181 states 0.000% (M = 0.75 / 0.8); about the paper's fixed shift
     0.5 + 0.5j the 37-state model is +3.46% / -2.05% off."""
@@ -117,7 +117,7 @@ def test_wind_off_limit_gives_the_structural_frequencies(theodorsen_case):
     Isogai's case A (validation.md: 0.7134 and 5.3377 omega_alpha), undamped."""
     heavy = TypicalSection(a=-2.0, x_alpha=1.8, r_alpha2=3.48, mu=1e9, omega_ratio=1.0)
     ops = __import__("core.unsteady", fromlist=["linearise"]).linearise(theodorsen_case.steady, heavy.elastic_axis)
-    b, d = rom_inputs(ops)
+    b, d = ops.inputs, ops.feedthrough
     rom = arnoldi_rom((ops.A0, ops.A1, ops.A2), b, 37, shift=0.5 + 0.5j, T=ops.T0, T1=ops.T1, d=d)
     loc = root_locus(aeroelastic_model(rom, heavy, ops.axis), np.linspace(1.0, 3.0, 5))
     s = loc.eigenvalues[:, loc.branch_is_structural]
@@ -152,7 +152,7 @@ def _numbers(rows):
 
 @pytest.fixture(scope="module")
 def small_boundary():
-    return BoundaryCase(load_airfoil("naca0012"), 0.0, PRESETS["isogai-a"], GRID, 10.0, 37)
+    return BoundarySpec(load_airfoil("naca0012"), 0.0, PRESETS["isogai-a"], GRID, 10.0, 37)
 
 
 def test_boundary_on_a_dask_cluster_matches_the_local_run(tmp_path, small_boundary):
@@ -206,13 +206,13 @@ def test_boundary_file_resume_partial_row_and_other_case(tmp_path, small_boundar
     assert seen == [(1, None), (2, "0.55")]  # 0.5 skipped, the partial 0.55 recomputed
     assert [r["mach"] for r in rows2] == ["0.5", "0.55"] and rows2[0] == rows[0]
     assert path.read_text().count("\n") == 3 and list(csv.reader(io.StringIO(path.read_text())))[0] == list(COLUMNS)
-    other = BoundaryCase(small_boundary.airfoil, 1.0, small_boundary.section, GRID, 10.0, 37)
+    other = BoundarySpec(small_boundary.airfoil, 1.0, small_boundary.section, GRID, 10.0, 37)
     with pytest.raises(ValueError, match="another boundary"):
         run_boundary(other, [0.5], path, workers=0)
 
 
 def test_non_converged_steady_point_is_reported_in_its_row(small_boundary):
-    case = BoundaryCase(small_boundary.airfoil, 0.0, small_boundary.section, GRID, 10.0, 37, max_iter=1)
+    case = BoundarySpec(small_boundary.airfoil, 0.0, small_boundary.section, GRID, 10.0, 37, max_iter=1)
     row = compute_point(case, 0.5)
     assert row["status"] == "no-convergence"
     assert "converge" in row["message"] and row["speed_index"] == ""
@@ -236,7 +236,7 @@ def test_cli_flutter_json_and_no_flutter():
     assert code == 0, err
     r = json.loads(out)
     assert {"reduced_velocity", "speed_index", "frequency_ratio", "omega_bar", "method", "states"} <= set(r)
-    from core.aero_rom import DEFAULT_STATES
+    from eigenfoil.core.airfoil_rom import DEFAULT_STATES
 
     assert r["method"] == "rom" and r["states"] == DEFAULT_STATES
     assert max(r["rom_error_near_flutter"]["relative_error"]) < 0.01  # the ROM is checked near the flutter frequency
@@ -310,8 +310,8 @@ def test_linearisation_about_an_axis_ahead_of_the_airfoil(theodorsen_case):
     -0.5 must equal those about 0.25 moved by transfer_pitch_axis (core/typical_section.py), up to the one term that
     formula neglects: the steady chordwise force (pressure drag c_d, numerically 1.4e-4 here) times the vertical
     displacement of the new moment reference in pitch, d = 0.25 - (-0.5) chords per radian: cm_alpha -= d c_d."""
-    from core.typical_section import transfer_pitch_axis
-    from core.unsteady import frequency_response, linearise
+    from eigenfoil.core.typical_section import transfer_pitch_axis
+    from eigenfoil.core.unsteady import frequency_response, linearise
 
     w = [0.2, 0.8]
     r = {}

@@ -27,10 +27,11 @@ pytest.importorskip("viser")
 
 from playwright.sync_api import sync_playwright  # noqa: E402
 
-from core import aeroelastic as ae  # noqa: E402
-from core.eigenmodes import QuadraticPencil, blas_threads  # noqa: E402
-from core.rom import arnoldi_rom  # noqa: E402
-from explorer.app import Analysis, CaseSpec, Explorer, branch_state, u_bar_grid  # noqa: E402
+from eigenfoil.core import aeroelastic as ae  # noqa: E402
+from eigenfoil.core.eigenmodes import QuadraticPencil, blas_threads  # noqa: E402
+from eigenfoil.core.reductors import arnoldi_rom  # noqa: E402
+from eigenfoil.explorer.analysis import Analysis, CaseSpec, branch_state, u_bar_grid
+from eigenfoil.explorer.app import Explorer
 
 ROOT = Path(__file__).resolve().parents[1]
 ARTIFACT = Path(os.environ.get("EIGENFOIL_ARTIFACTS", ROOT / "recordings")) / "explorer-browser-test.png"
@@ -104,7 +105,7 @@ def plot_svg(page, index: int) -> str:
 
 def api_model(ex, k):
     an = ex.analysis
-    b, d = ae.rom_inputs(an.ops)
+    b, d = an.ops.inputs, an.ops.feedthrough
     with blas_threads(1):
         rom = arnoldi_rom(QuadraticPencil(an.ops.A0, an.ops.A1, an.ops.A2), b, k, shift=0.5 + 0.5j, T=an.ops.T0,
                           T1=an.ops.T1, d=d)

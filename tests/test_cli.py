@@ -1,4 +1,4 @@
-"""The ``eigenfoil`` command line, run as a user would: ``python -m explorer ...`` in a subprocess from the repo root.
+"""The ``eigenfoil`` command line, run as a user would: ``python -m eigenfoil.explorer ...`` in a subprocess from the repo root.
 
 Successful solves use the coarse 65x25 grid so that the whole file runs in a few seconds.
 """
@@ -17,7 +17,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-# NACA 0012, M = 0.5, alpha = 2 deg, reference c_l = 0.2416 * 1.186 = 0.2865 (../shared/notes/validation.md:
+# NACA 0012, M = 0.5, alpha = 2 deg, reference c_l = 0.2416 * 1.186 = 0.2865 (docs/validation.md:
 # XFOIL's inviscid incompressible c_l at 2 deg times the full-potential compressibility ratio c_l(0.5)/c_l(0) of
 # another FEM code). On the coarse 65x25 grid the solver gave 0.2844-0.2854 (-0.7 % to -0.4 %); the tolerance is
 # 3 % (0.278-0.295): room for the coarse grid's discretisation error and for the solver still changing, while a
@@ -36,7 +36,7 @@ SHOCK_KEYS = {"surface", "x", "mach_ahead", "cells"}
 def run(*args: str, stderr=subprocess.PIPE, timeout: float = 120) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     return subprocess.run(
-        [sys.executable, "-m", "explorer", *args], cwd=ROOT, env=env, stdin=subprocess.DEVNULL,
+        [sys.executable, "-m", "eigenfoil.explorer", *args], cwd=ROOT, env=env, stdin=subprocess.DEVNULL,
         stdout=subprocess.PIPE, stderr=stderr, text=True, timeout=timeout,
     )
 
@@ -162,7 +162,7 @@ def test_console_script_if_installed():
 
 
 def test_main_returns_the_exit_code(capsys):
-    from explorer.cli import main
+    from eigenfoil.explorer.cli import main
 
     assert main(steady(mach="1.5")) == 2
     err = capsys.readouterr()

@@ -13,12 +13,12 @@ import math
 import numpy as np
 import pytest
 
-from core.eigenmodes import blas_threads
-from core.geometry import load_airfoil
-from core.grid import make_ogrid
-from core.steady import solve_steady
-from core.unsteady import frequency_response, linearise
-from explorer import cli
+from eigenfoil.core.eigenmodes import blas_threads
+from eigenfoil.core.geometry import load_airfoil
+from eigenfoil.core.grid import make_ogrid
+from eigenfoil.core.steady import solve_steady
+from eigenfoil.core.unsteady import frequency_response, linearise
+from eigenfoil.explorer import cli
 
 MACH, ALPHA, AXIS, GRID = 0.5, 1.0, 0.4, (65, 25)
 PITCH_OMEGA = np.linspace(0.0, 2.0, 5)  # --omega 0:2:5
@@ -215,7 +215,10 @@ def test_help(capsys):
 
 
 def test_docstring_lists_the_subcommand():
-    assert "eigenfoil response" in cli.__doc__ and "--omega SPEC" in cli.__doc__
+    from eigenfoil.explorer.cli import response
+
+    assert "response" in cli.__doc__
+    assert "eigenfoil response" in response.__doc__ and "--omega SPEC" in response.__doc__
 
 
 # ---------------------------------------------------------------------------------------------------- bad input
@@ -274,16 +277,19 @@ BAD_CASES = [pytest.param(args, id=name) for name, args in BAD.items()] + [
 
 @pytest.fixture
 def no_heavy_work(monkeypatch):
-    """Bad input must be rejected before the steady solve, the linearisation or any frequency."""
-    import core.steady
-    import core.unsteady
+    """Bad input must be rejected before the steady solve, the linearisation or any frequency: patched
+    wherever the name is bound (the command modules import them by name)."""
+    import sys
+
+    import eigenfoil.explorer.cli  # noqa: F401  (every command module loaded)
 
     def forbidden(*args, **kwargs):
         raise AssertionError("heavy work started on bad input")
 
-    for module, name in ((core.steady, "solve_steady"), (core.unsteady, "linearise"),
-                         (core.unsteady, "frequency_response")):
-        monkeypatch.setattr(module, name, forbidden)
+    for module in [m for k, m in sys.modules.items() if k.startswith("eigenfoil.")]:
+        for name in ("solve_steady", "linearise", "frequency_response"):
+            if hasattr(module, name):
+                monkeypatch.setattr(module, name, forbidden)
 
 
 @pytest.mark.parametrize("args", BAD_CASES)

@@ -1,4 +1,4 @@
-"""Eigenmodes and reduced-order models on the REAL linearised operators (core.aero_rom, eigenfoil eigen, eigenfoil
+"""Eigenmodes and reduced-order models on the REAL linearised operators (core.airfoil_rom, eigenfoil eigen, eigenfoil
 response --method eigen|arnoldi), on a 33x13 grid (N = 446 unknowns, state space 892) so that the whole file runs in
 well under a minute.
 
@@ -19,13 +19,13 @@ import pytest
 import scipy.linalg as sla
 from scipy.optimize import linear_sum_assignment
 
-from core import aero_rom
-from core.eigenmodes import blas_threads, box, circle
-from core.geometry import load_airfoil
-from core.grid import make_ogrid
-from core.steady import solve_steady
-from core.unsteady import frequency_response, linearise
-from explorer import cli
+from eigenfoil.core import airfoil_rom
+from eigenfoil.core.eigenmodes import blas_threads, box, circle
+from eigenfoil.core.geometry import load_airfoil
+from eigenfoil.core.grid import make_ogrid
+from eigenfoil.core.steady import solve_steady
+from eigenfoil.core.unsteady import frequency_response, linearise
+from eigenfoil.explorer import cli
 
 MACH, ALPHA, AXIS, GRID = 0.79, 0.0, 0.25, (33, 13)
 W = np.linspace(0.0, 2.0, 21)
@@ -59,7 +59,7 @@ def dense_eigenvalues(ops):
 @pytest.fixture(scope="module")
 def direct(ops):
     r = frequency_response(ops, W)
-    return np.stack([np.stack([r[m].cl, r[m].cm], 1) for m in aero_rom.MOTIONS], -1)  # (F, load, motion)
+    return np.stack([np.stack([r[m].cl, r[m].cm], 1) for m in airfoil_rom.MOTIONS], -1)  # (F, load, motion)
 
 
 def residual(ops, lam, X, transpose=False):
@@ -79,7 +79,7 @@ def rel_err(Y, Yref):
 @pytest.mark.parametrize("region, shift", [(ROM1, None), (ROM2_BOX, ROM2_SHIFT), (box(-0.6, 0.0, -0.3, 0.3), None)],
                          ids=["rom1-circle", "rom2-box", "box-on-real-axis"])
 def test_krylov_region_equals_dense_qz(ops, dense_eigenvalues, region, shift):
-    spec = aero_rom.spectrum(ops, region, shift)
+    spec = airfoil_rom.spectrum(ops, region, shift)
     assert spec.complete, spec.reason
     lam = np.asarray(spec.eigenvalues)
     ref = dense_eigenvalues
@@ -110,7 +110,7 @@ def test_krylov_region_equals_dense_qz(ops, dense_eigenvalues, region, shift):
 
 
 def test_counts_and_conjugate_symmetry(ops, dense_eigenvalues):
-    spec = aero_rom.spectrum(ops, circle(0.0, 0.0, 2.0), left=False)
+    spec = airfoil_rom.spectrum(ops, circle(0.0, 0.0, 2.0), left=False)
     assert spec.complete
     ref = dense_eigenvalues
     for r in (1.0, 2.0):
@@ -122,8 +122,8 @@ def test_counts_and_conjugate_symmetry(ops, dense_eigenvalues):
 
 
 def test_unconverged_region_warns_and_names_the_reason(ops):
-    with pytest.warns(aero_rom.KrylovWarning, match="NOT complete.*maximum"):
-        spec = aero_rom.spectrum(ops, circle(0.0, 0.0, 2.0), left=False, max_request=20)
+    with pytest.warns(airfoil_rom.KrylovWarning, match="NOT complete.*maximum"):
+        spec = airfoil_rom.spectrum(ops, circle(0.0, 0.0, 2.0), left=False, max_request=20)
     assert not spec.complete
 
 
@@ -134,18 +134,18 @@ def test_unconverged_region_warns_and_names_the_reason(ops):
 ])
 def test_bad_regions(kind, values, words):
     with pytest.raises(ValueError, match=words):
-        aero_rom.parse_region(kind, values)
+        airfoil_rom.parse_region(kind, values)
 
 
 def test_bad_model_options(ops):
     with pytest.raises(ValueError, match="states must be >= 1"):
-        aero_rom.arnoldi(ops, states=0)
+        airfoil_rom.arnoldi(ops, states=0)
     with pytest.raises(ValueError, match="finite"):
-        aero_rom.arnoldi(ops, shift=complex("nan+1j"))
+        airfoil_rom.arnoldi(ops, shift=complex("nan+1j"))
     with pytest.raises(ValueError, match="corrections"):
-        aero_rom.eigen(ops, corrections=-1)
+        airfoil_rom.eigen(ops, corrections=-1)
     with pytest.raises(ValueError, match="unknown reduced-order model"):
-        aero_rom.build(ops, "pod")
+        airfoil_rom.build(ops, "pod")
 
 
 # ----------------------------------------------------------------------------------------------- ROMs vs direct
@@ -153,10 +153,10 @@ def test_bad_model_options(ops):
 
 def test_arnoldi_with_a_full_krylov_space_is_exact(ops, direct):
     """The wiring of the real b, T0, T1, d (both motions, both loads): exact once the space is large enough."""
-    rom = aero_rom.arnoldi(ops, states=400, shift=0.5 + 0.5j)
+    rom = airfoil_rom.arnoldi(ops, states=400, shift=0.5 + 0.5j)
     assert rel_err(rom.coefficients(W), direct).max() < 1e-9
     r = rom.response(W)
-    for k, m in enumerate(aero_rom.MOTIONS):
+    for k, m in enumerate(airfoil_rom.MOTIONS):
         np.testing.assert_allclose(r[m].cl, direct[:, 0, k], rtol=0, atol=1e-9 * np.abs(direct[:, 0, k]).max())
         np.testing.assert_allclose(r[m].cm, direct[:, 1, k], rtol=0, atol=1e-9 * np.abs(direct[:, 1, k]).max())
         assert r[m].method == "arnoldi" and r[m].n_states == 400
@@ -164,7 +164,7 @@ def test_arnoldi_with_a_full_krylov_space_is_exact(ops, direct):
 
 def test_arnoldi_matches_moments_near_the_shift(ops, direct):
     """Moment matching about s = 0.5 + 0.5j: with 200 states the error is smallest where |j w - s| is small."""
-    err = rel_err(aero_rom.arnoldi(ops, states=200).coefficients(W), direct)
+    err = rel_err(airfoil_rom.arnoldi(ops, states=200).coefficients(W), direct)
     near = (W >= 0.3) & (W <= 0.8)  # |j w - s| <= 0.58
     assert err[near].max() < 1e-8
     assert err.max() > 1e3 * err[near].max()  # and grows away from the shift (it is a reduced model)
@@ -172,7 +172,7 @@ def test_arnoldi_matches_moments_near_the_shift(ops, direct):
 
 def test_eigenmode_rom_error_follows_the_neglected_mode_bound(ops, direct):
     """ROM1 (circle 0.5j, 0.8; Nc = 5): error below half of (|j w - s| / R)^Nc (equation 30), R = 0.8."""
-    rom = aero_rom.eigen(ops, region=ROM1, corrections=5)
+    rom = airfoil_rom.eigen(ops, region=ROM1, corrections=5)
     assert rom.spectrum.complete and rom.model.info["n_modes"] == len(rom.spectrum) > 30
     err = rel_err(rom.coefficients(W), direct)
     factor = (np.abs(1j * W - 0.5j) / 0.8) ** 5
@@ -185,7 +185,7 @@ def test_rom2_box_is_accurate_across_the_band(ops, direct):
     """ROM2 (box, shift 0.75 + 1j, Nc = 5) on this coarse grid: within 2% on 0.3 <= w <= 1.5 (measured 1.2%), and
     within 10% at the ends of 0..2 (measured 4.8% at w = 0 and 6.5% at w = 2, where the static corrections about the
     shift are furthest from it and the box edge Im = 2.25 is near)."""
-    rom = aero_rom.eigen(ops, region=ROM2_BOX, shift=ROM2_SHIFT, corrections=5)
+    rom = airfoil_rom.eigen(ops, region=ROM2_BOX, shift=ROM2_SHIFT, corrections=5)
     assert rom.spectrum.complete
     err = rel_err(rom.coefficients(W), direct)
     assert err[(W >= 0.3) & (W <= 1.5)].max() < 0.02
@@ -211,7 +211,7 @@ def test_cli_eigen_json_equals_the_api(ops):
     for key in ("eigenvalues", "residuals", "left_residuals", "count_abs_lt_1", "count_abs_lt_2", "seconds",
                 "complete", "shift", "region", "n_unknowns"):
         assert key in r
-    spec = aero_rom.spectrum(ops, ROM1)
+    spec = airfoil_rom.spectrum(ops, ROM1)
     lam = np.array([complex(a, b) for a, b in r["eigenvalues"]])
     assert r["complete"] and r["count"] == len(spec) == lam.size and r["n_unknowns"] == ops.size
     assert np.abs(lam[:, None] - np.asarray(spec.eigenvalues)[None, :]).min(axis=1).max() < 1e-10
@@ -238,9 +238,9 @@ def test_cli_response_methods_equal_the_api(ops, method, extra, n_states):
     r = json.loads(out)
     assert r["method"] == method and r["build_seconds"] > 0 and r["states"] >= 1
     if method == "arnoldi":
-        rom = aero_rom.arnoldi(ops, 60, 0.5 + 0.5j)
+        rom = airfoil_rom.arnoldi(ops, 60, 0.5 + 0.5j)
     else:
-        rom = aero_rom.eigen(ops, region=ROM2_BOX, shift=ROM2_SHIFT, corrections=5)
+        rom = airfoil_rom.eigen(ops, region=ROM2_BOX, shift=ROM2_SHIFT, corrections=5)
     assert r["states"] == (n_states or rom.states)
     y = rom.response(np.linspace(0, 2, 5))["plunge"]
     cl = np.array([complex(a, b) for a, b in r["cl"]])
@@ -250,37 +250,37 @@ def test_cli_response_methods_equal_the_api(ops, method, extra, n_states):
 
 
 def test_check_against_the_direct_solution(ops, direct):
-    """core.aero_rom.check solves (7) directly where it checks; its errors equal those computed here from the
+    """core.airfoil_rom.check solves (7) directly where it checks; its errors equal those computed here from the
     fixture's direct solution (a separate frequency_response call), relative except below a tenth of the largest
     |value|. A small model is far off (> 1%), a large one exact (< 1e-9)."""
-    w = aero_rom.check_points(W, 5)
+    w = airfoil_rom.check_points(W, 5)
     np.testing.assert_array_equal(w, W[[0, 5, 10, 15, 20]])  # evenly spread by index, both ends
     idx = [int(np.argmin(np.abs(W - x))) for x in w]
     for states in (4, 400):
-        rom = aero_rom.arnoldi(ops, states, 0.5 + 0.5j)
+        rom = airfoil_rom.arnoldi(ops, states, 0.5 + 0.5j)
         Y = rom.coefficients(w)
-        for k, motion in enumerate(aero_rom.MOTIONS):
-            c = aero_rom.check(rom, ops, w, motion)
+        for k, motion in enumerate(airfoil_rom.MOTIONS):
+            c = airfoil_rom.check(rom, ops, w, motion)
             ref = direct[idx, :, k]
             A = np.abs(ref)
             expected = np.abs(Y[:, :, k] - ref) / np.maximum(A, 0.1 * A.max(axis=0))
             np.testing.assert_allclose(c.cl_error, expected[:, 0], rtol=1e-6, atol=1e-12)
             np.testing.assert_allclose(c.cm_error, expected[:, 1], rtol=1e-6, atol=1e-12)
             assert (c.max_error > 0.01) if states == 4 else (c.max_error < 1e-9), (states, motion, c.max_error)
-    assert list(aero_rom.check_points([0.0, 1.0, 1.0, 2.0], 9)) == [0.0, 1.0, 2.0]  # fewer distinct than asked
+    assert list(airfoil_rom.check_points([0.0, 1.0, 1.0, 2.0], 9)) == [0.0, 1.0, 2.0]  # fewer distinct than asked
     with pytest.raises(ValueError, match=">= 1"):
-        aero_rom.check_points(W, 0)
+        airfoil_rom.check_points(W, 0)
 
 
 def test_cli_response_check(ops, direct):
-    """--check K: the JSON's check equals core.aero_rom.check, and the table shows it; --check with the direct
+    """--check K: the JSON's check equals core.airfoil_rom.check, and the table shows it; --check with the direct
     method, or below 1, is bad input."""
     code, out, err = run(["response", *CASE, "--motion", "pitch", "--omega", "0:2:21", "--method", "arnoldi",
                           "--states", "12", "--check", "3", "--json"])
     assert code == 0 and err == "", err
     c = json.loads(out)["check"]
     assert c["omega"] == [0.0, 1.0, 2.0] and c["floor"] == 0.1 and c["seconds"] > 0
-    ref = aero_rom.check(aero_rom.arnoldi(ops, 12, 0.5 + 0.5j), ops, [0.0, 1.0, 2.0], "pitch")
+    ref = airfoil_rom.check(airfoil_rom.arnoldi(ops, 12, 0.5 + 0.5j), ops, [0.0, 1.0, 2.0], "pitch")
     np.testing.assert_allclose(c["cl_error"], ref.cl_error, rtol=1e-9, atol=1e-15)
     np.testing.assert_allclose(c["cm_error"], ref.cm_error, rtol=1e-9, atol=1e-15)
     assert c["max_error"] == pytest.approx(ref.max_error, rel=1e-9)
@@ -292,15 +292,19 @@ def test_cli_response_check(ops, direct):
 
 @pytest.fixture
 def no_heavy_work(monkeypatch):
-    """Bad input must be rejected before the steady solve or the linearisation."""
-    import core.steady
-    import core.unsteady
+    """Bad input must be rejected before the steady solve or the linearisation: patched wherever the
+    name is bound (the command modules import them by name)."""
+    import sys
+
+    import eigenfoil.explorer.cli  # noqa: F401  (every command module loaded)
 
     def forbidden(*args, **kwargs):
         raise AssertionError("heavy work started on bad input")
 
-    for module, name in ((core.steady, "solve_steady"), (core.unsteady, "linearise")):
-        monkeypatch.setattr(module, name, forbidden)
+    for module in [m for k, m in sys.modules.items() if k.startswith("eigenfoil.")]:
+        for name in ("solve_steady", "linearise"):
+            if hasattr(module, name):
+                monkeypatch.setattr(module, name, forbidden)
 
 
 RESP = ["response", *CASE, "--motion", "pitch", "--omega", "0:1:3"]
@@ -339,14 +343,14 @@ def test_bad_input_is_one_line_exit_2(no_heavy_work, argv, words):
 
 def test_cli_warns_when_the_region_is_not_complete(monkeypatch):
     """A Krylov run stopped early (here: a request cap of 8) is reported on stderr, and complete is false."""
-    import core.eigenmodes
+    import eigenfoil.core.eigenmodes
 
     real = core.eigenmodes.eigenmodes
 
     def capped(*args, **kwargs):
         return real(*args, **{**kwargs, "max_request": 8})
 
-    monkeypatch.setattr(aero_rom, "eigenmodes", capped)
+    monkeypatch.setattr(airfoil_rom, "eigenmodes", capped)
     code, out, err = run(["eigen", *CASE, "--circle", "0,0,2", "--json"])
     assert code == 0 and not json.loads(out)["complete"]
     assert err.startswith("eigenfoil: warning: ") and "NOT complete" in err and err.count("\n") == 1
@@ -357,13 +361,13 @@ def test_warnings_to_reemits_other_warnings_once():
     inside it recorded them again, without end: the process ran out of memory)."""
     import warnings
 
-    from explorer import rom_cli
+    from eigenfoil.explorer.cli import common as rom_cli
 
     err = io.StringIO()
     with warnings.catch_warnings(record=True) as outer:
         warnings.simplefilter("always")
         with rom_cli.warnings_to(err):
-            warnings.warn("a Krylov warning", aero_rom.KrylovWarning)
+            warnings.warn("a Krylov warning", airfoil_rom.KrylovWarning)
             warnings.warn("something else", RuntimeWarning)
     assert err.getvalue().count("\n") == 1 and "a Krylov warning" in err.getvalue()
     assert [str(w.message) for w in outer] == ["something else"]
@@ -380,26 +384,26 @@ def test_cli_warns_outside_the_range_of_validity():
 
 
 def test_saved_model_evaluated_from_its_arrays_equals_the_direct_solution(ops, direct, tmp_path):
-    """core.rom.model_bytes / load_model: the .npz file holds plain arrays whose stated equations (FILE_EQUATIONS),
+    """core.reductors.model_bytes / load_model: the .npz file holds plain arrays whose stated equations (FILE_EQUATIONS),
     evaluated here by dense solves straight from the file, reproduce the direct solution of (7) for an exact model
     (400 states on this grid: within 1e-8); load_model gives back the same model, and an eigenmode model (two
     blocks) survives the round trip."""
-    from core.rom import load_model, model_bytes
-    from core.rom.model import FILE_EQUATIONS, FILE_FORMAT
+    from eigenfoil.core.reductors import load_model, model_bytes
+    from eigenfoil.core.reductors.model import FILE_EQUATIONS, FILE_FORMAT
 
-    rom = aero_rom.arnoldi(ops, 400, 0.5 + 0.5j)
+    rom = airfoil_rom.arnoldi(ops, 400, 0.5 + 0.5j)
     path = tmp_path / "m.npz"
     path.write_bytes(model_bytes(rom.model, {"mach": MACH}))
     with np.load(path, allow_pickle=False) as f:
         assert str(f["format"]) == FILE_FORMAT and str(f["equations"]) == FILE_EQUATIONS
-        assert list(f["input_names"]) == list(aero_rom.MOTIONS) and list(f["output_names"]) == list(aero_rom.OUTPUTS)
+        assert list(f["input_names"]) == list(airfoil_rom.MOTIONS) and list(f["output_names"]) == list(airfoil_rom.OUTPUTS)
         A, E, B, C, D, s = f["A"], f["E"], f["B"], f["C"], f["D"], complex(f["shift"])
     Y = np.empty_like(direct)
     for i, w in enumerate(W):
         z = np.linalg.solve(A - (1j * w - s) * E, B[0] + 1j * w * B[1] + w**2 * B[2])
         Y[i] = C @ z + D[0] + 1j * w * D[1] + w**2 * D[2]
     assert rel_err(Y, direct).max() < 1e-8
-    for r in (rom, aero_rom.eigen(ops, region=ROM1)):
+    for r in (rom, airfoil_rom.eigen(ops, region=ROM1)):
         path.write_bytes(model_bytes(r.model, {"mach": MACH}))
         m, meta = load_model(path)
         assert meta == {"mach": MACH} and m.blocks == r.model.blocks and m.kind == r.model.kind
@@ -412,7 +416,7 @@ def test_saved_model_evaluated_from_its_arrays_equals_the_direct_solution(ops, d
 def test_cli_response_save_model(tmp_path):
     """--save-model FILE.npz writes the model the response came from, with the case; its outputs at the requested
     frequencies are the printed ones."""
-    from core.rom import load_model
+    from eigenfoil.core.reductors import load_model
 
     path = tmp_path / "rom.npz"
     code, out, err = run(["response", *CASE, "--motion", "pitch", "--omega", "0:2:5", "--method", "arnoldi",
@@ -423,15 +427,15 @@ def test_cli_response_save_model(tmp_path):
     m, meta = load_model(path)
     assert meta["airfoil"] == "NACA 64A010" and meta["mach"] == MACH and meta["grid"] == list(GRID)
     assert meta["states"] == 30 and meta["shift"] == [0.5, 0.5] and "plunge h/c positive down" in meta["conventions"]
-    y = m.outputs(np.array(r["omega"]))[:, :, aero_rom.MOTIONS.index("pitch")]
+    y = m.outputs(np.array(r["omega"]))[:, :, airfoil_rom.MOTIONS.index("pitch")]
     np.testing.assert_allclose(y[:, 0], [complex(a, b) for a, b in r["cl"]], rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(y[:, 1], [complex(a, b) for a, b in r["cm"]], rtol=1e-12, atol=1e-12)
 
 
 def test_response_help_states_the_defaults(capsys):
-    """The help text quotes the defaults the code uses (core.aero_rom)."""
+    """The help text quotes the defaults the code uses (core.airfoil_rom)."""
     code, out, err = run(["response", "--help"])
     text = " ".join((out + capsys.readouterr().out).split())
     assert code == 0, err
-    assert f"number of states, >= 1 (default {aero_rom.DEFAULT_STATES})" in text
-    assert f"static corrections, 0..10 (default {aero_rom.DEFAULT_CORRECTIONS})" in text
+    assert f"number of states, >= 1 (default {airfoil_rom.DEFAULT_STATES})" in text
+    assert f"static corrections, 0..10 (default {airfoil_rom.DEFAULT_CORRECTIONS})" in text

@@ -13,7 +13,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from core.eigenmodes import (Box, Circle, QuadraticPencil, blas_threads, box, circle, count, eigenmodes,
+from eigenfoil.core.eigenmodes import (Box, Circle, QuadraticPencil, blas_threads, box, circle, count, eigenmodes,
                              spectrum_from_vectors)
 
 EIG_TOL = 1e-8  # eigenvalues (|lam| ~ 1): Krylov vs dense
@@ -100,7 +100,9 @@ def dense_spectrum(pencil: QuadraticPencil, sigma=0.0):
     """All finite eigenpairs from the dense 2n x 2n QZ: x2 = lower block of x, psi = upper block of conj(vl)."""
     calA, calB = dense_state(pencil.A0, pencil.A1, pencil.A2)
     lam, vl, vr = sla.eig(calA, calB, left=True, right=True)
-    fin = np.isfinite(lam) & (np.abs(lam) < 1e10)
+    # Infinite eigenvalues in a Jordan block of size 2 (the algebraic rows of a pencil) come out of QZ as
+    # |lam| ~ 1/sqrt(eps) ~ 1e8, not as inf: anything beyond 1e6 is infinite (the finite ones here are O(1-100)).
+    fin = np.isfinite(lam) & (np.abs(lam) < 1e6)
     n = pencil.n
     # scipy: vl^H calA = lam vl^H calB, so y = conj(vl) satisfies y^T calA = lam y^T calB
     return spectrum_from_vectors(pencil, lam[fin], vr[n:, fin], np.conj(vl[:n, fin]), sigma=sigma, reason="dense")
@@ -274,7 +276,7 @@ def test_box_with_shift_off_centre(wave):
 
 def test_count_returns_the_nearest_not_conjugate_pairs(wave):
     """count(N) at a complex shift: the N eigenvalues nearest sigma (cf. eigs with a complex sigma on a real
-    matrix, which returns conjugate pairs: ../shared/notes/viz-stack.md)."""
+    matrix, which returns conjugate pairs)."""
     P, lam = wave
     sigma = 0.1 + 1.2j
     S = eigenmodes(P, region=count(12), sigma=sigma)

@@ -25,11 +25,12 @@ import pytest
 pytest.importorskip("viser")
 pytest.importorskip("trimesh")
 
-from core import aeroelastic as ae  # noqa: E402
-from core.eigenmodes import QuadraticPencil, blas_threads, count, eigenmodes  # noqa: E402
-from core.rom import arnoldi_rom, eigenmode_rom  # noqa: E402
-from explorer.app import (METHODS, Analysis, CaseSpec, Explorer, branch_state, listening_addresses,  # noqa: E402
-                          u_bar_grid, vg_omegas)
+from eigenfoil.core import aeroelastic as ae  # noqa: E402
+from eigenfoil.core.eigenmodes import QuadraticPencil, blas_threads, count, eigenmodes  # noqa: E402
+from eigenfoil.core.reductors import arnoldi_rom, eigenmode_rom  # noqa: E402
+from eigenfoil.explorer.analysis import METHODS, Analysis, CaseSpec, branch_state, u_bar_grid, vg_omegas
+from eigenfoil.explorer.app import Explorer
+from eigenfoil.explorer.viewer import listening_addresses
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE = CaseSpec("naca64a010", 0.75, 1.0, (65, 25))
@@ -99,7 +100,7 @@ def send_update(ws, uuid, value):
 
 
 def api_inputs(an):
-    b, d = ae.rom_inputs(an.ops)
+    b, d = an.ops.inputs, an.ops.feedthrough
     return QuadraticPencil(an.ops.A0, an.ops.A1, an.ops.A2), b, d
 
 
@@ -227,7 +228,7 @@ def test_eigenmode_method_modes_and_corrections(explorer, analysis):
     ex = explorer
     ex.modes_in.value = 30
     ex.corrections_in.value = 2
-    ex.method_in.value = METHODS["eigenmode"]
+    ex.method_in.value = METHODS["eigen"]
     assert ex.wait_idle(120)
     m = ex.view.model
     assert m.kind == "eigenmode" and m.info["n_modes"] == 30 and m.info["n_corrections"] == 2
@@ -278,7 +279,7 @@ def test_case_recompute_in_background_latest_wins(explorer, analysis):
     assert time.perf_counter() - t0 < 1.5
     assert ex.wait_idle(120)
     assert ex.analysis.spec.mach == 0.7 and ex.readouts["case"].startswith("naca64a010 M = 0.7,")
-    from core.steady import solve_steady
+    from eigenfoil.core.steady import solve_steady
 
     ref = solve_steady(ex.analysis.grid, 0.7, 1.0)
     assert ex.analysis.steady.cl == pytest.approx(ref.cl, rel=1e-9)
@@ -392,7 +393,7 @@ def test_export(explorer, tmp_path):
 def test_cli_explore_serves_on_localhost(tmp_path):
     port = free_port()
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", PYTHONUNBUFFERED="1")
-    p = subprocess.Popen([sys.executable, "-m", "explorer", "explore", "--grid", "65x25", "--mach", "0.5",
+    p = subprocess.Popen([sys.executable, "-m", "eigenfoil.explorer", "explore", "--grid", "65x25", "--mach", "0.5",
                           "--port", str(port)], cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          text=True)
     try:
@@ -416,7 +417,7 @@ def test_cli_explore_serves_on_localhost(tmp_path):
 
 
 def test_cli_explore_bad_input():
-    from explorer.cli import main
+    from eigenfoil.explorer.cli import main
     import io
 
     err = io.StringIO()

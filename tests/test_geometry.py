@@ -12,8 +12,8 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from core import geometry
-from core.geometry import (
+from eigenfoil.core import geometry
+from eigenfoil.core.geometry import (
     Airfoil,
     AirfoilError,
     load_airfoil,

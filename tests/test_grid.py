@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from core.grid import GridError, blending, make_ogrid, parse_grid
+from eigenfoil.core.grid import GridError, blending, make_ogrid, parse_grid
 
 
 def test_default_grid_shape_and_quality(grid_default):

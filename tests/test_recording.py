@@ -23,14 +23,14 @@ rr = pytest.importorskip("rerun")
 psutil = pytest.importorskip("psutil")
 from rerun.chunk import RrdReader  # noqa: E402
 
-from core.aeroelastic import rom_inputs  # noqa: E402
-from core.case import run_case  # noqa: E402
-from core.eigenmodes import QuadraticPencil, blas_threads, circle, eigenmodes  # noqa: E402
-from core.geometry import load_airfoil  # noqa: E402
-from core.rom import eigenmode_rom  # noqa: E402
-from core.unsteady import frequency_response  # noqa: E402
-from explorer import cli  # noqa: E402
-from explorer import recording as R  # noqa: E402
+from eigenfoil.core.flutter_case import run_case  # noqa: E402
+from eigenfoil.core.eigenmodes import QuadraticPencil, blas_threads, circle, eigenmodes  # noqa: E402
+from eigenfoil.core.geometry import load_airfoil  # noqa: E402
+from eigenfoil.core.reductors import eigenmode_rom  # noqa: E402
+from eigenfoil.core.unsteady import frequency_response  # noqa: E402
+from eigenfoil.explorer import cli  # noqa: E402
+from eigenfoil.explorer import recording as R  # noqa: E402
+from eigenfoil.explorer import viewer as V
 
 ROOT = Path(__file__).resolve().parents[1]
 AIRFOIL, MACH, ALPHA, GRID, STATES = "naca64a010", 0.75, 0.0, (65, 25), 37
@@ -53,13 +53,13 @@ def rerun_env(tmp_path_factory):
     env = dict(os.environ, HOME=str(home), XDG_CONFIG_HOME=str(home / ".config"),
                XDG_DATA_HOME=str(home / ".local" / "share"), OPENBLAS_NUM_THREADS="1",
                PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    subprocess.run([R.rerun_executable(), "analytics", "disable"], env=env, check=True, capture_output=True,
+    subprocess.run([V.rerun_executable(), "analytics", "disable"], env=env, check=True, capture_output=True,
                    timeout=60)
     return env
 
 
 def verify(path, env) -> None:
-    out = subprocess.run([R.rerun_executable(), "rrd", "verify", str(path)], env=env, capture_output=True, text=True,
+    out = subprocess.run([V.rerun_executable(), "rrd", "verify", str(path)], env=env, capture_output=True, text=True,
                          timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
 
@@ -173,7 +173,7 @@ def api():
         ops = case.ops
         pencil = QuadraticPencil(ops.A0, ops.A1, ops.A2)
         spectrum = eigenmodes(pencil, region=REGION, left=True)
-        b, d = rom_inputs(ops)
+        b, d = ops.inputs, ops.feedthrough
         emodel = eigenmode_rom(pencil, b, spectrum=spectrum, n_corrections=5, T=ops.T0, T1=ops.T1, d=d)
         direct = frequency_response(ops, OMEGA)
     return {"case": case, "spectrum": spectrum, "eigenmode": emodel.outputs(OMEGA), "arnoldi": case.rom.outputs(OMEGA),
@@ -386,7 +386,7 @@ def test_view_rejects_what_is_not_an_rrd(tmp_path):
     fake.write_text("not a recording")
     for f, needle in ((txt, "not an .rrd"), (fake, "not a Rerun recording"), (tmp_path / "none.rrd", "no such file"),
                       (tmp_path, "folder")):
-        code, out, err = run_cli(["view", str(f), "--port", str(R.free_port()), "--grpc-port", str(R.free_port())])
+        code, out, err = run_cli(["view", str(f), "--port", str(V.free_port()), "--grpc-port", str(V.free_port())])
         assert code == 2 and out == "" and needle in err and err.count("\n") == 1, err
 
 
@@ -395,10 +395,10 @@ def test_view_rejects_what_is_not_an_rrd(tmp_path):
 
 
 def _ports():
-    w = R.free_port()
-    g = R.free_port()
+    w = V.free_port()
+    g = V.free_port()
     while g == w:
-        g = R.free_port()
+        g = V.free_port()
     return w, g
 
 
@@ -414,7 +414,7 @@ def _check_local_only(pid, ports):
 def test_view_serves_on_localhost_only(recorded, rerun_env):
     path = recorded[0]
     w, g = _ports()
-    proc = subprocess.Popen([sys.executable, "-m", "explorer", "view", str(path), "--port", str(w), "--grpc-port",
+    proc = subprocess.Popen([sys.executable, "-m", "eigenfoil.explorer", "view", str(path), "--port", str(w), "--grpc-port",
                              str(g)], cwd=ROOT, env=rerun_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
     try:
@@ -438,7 +438,7 @@ def test_view_serves_on_localhost_only(recorded, rerun_env):
 def test_record_serve_streams_and_saves(tmp_path, rerun_env):
     path = tmp_path / "served.rrd"
     w, g = _ports()
-    proc = subprocess.Popen([sys.executable, "-m", "explorer", "record", *CASE_ARGS, "--omega", "0:1:3", "--modes",
+    proc = subprocess.Popen([sys.executable, "-m", "eigenfoil.explorer", "record", *CASE_ARGS, "--omega", "0:1:3", "--modes",
                              "1", "--phases", "2", "-o", str(path), "--serve", "--port", str(w), "--grpc-port", str(g)],
                             cwd=ROOT, env=rerun_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -484,7 +484,7 @@ def boundary_recorded(tmp_path_factory, rerun_env):
 
 
 def test_boundary_matches_flutter_boundary(boundary_recorded):
-    from core.boundary import flutter_boundary
+    from eigenfoil.core.flutter_boundary import flutter_boundary
 
     _, ents, seconds = boundary_recorded
     rows = flutter_boundary(AIRFOIL, ALPHA, list(BOUNDARY_MACHS), grid=GRID, states=STATES, workers=0)
@@ -551,17 +551,17 @@ def test_port_in_use_is_bad_input(recorded, tmp_path):
         s.bind(("127.0.0.1", 0))
         s.listen(1)
         busy = s.getsockname()[1]
-        code, out, err = run_cli(["view", str(recorded[0]), "--port", str(busy), "--grpc-port", str(R.free_port())])
+        code, out, err = run_cli(["view", str(recorded[0]), "--port", str(busy), "--grpc-port", str(V.free_port())])
         assert code == 2 and out == "" and "in use" in err and err.count("\n") == 1, err
         code, out, err = run_cli(["record", *RECORD_ARGS, "-o", str(tmp_path / "x.rrd"), "--serve", "--port",
-                                  str(R.free_port()), "--grpc-port", str(busy)])
+                                  str(V.free_port()), "--grpc-port", str(busy)])
         assert code == 2 and out == "" and "in use" in err and err.count("\n") == 1, err
     assert list(tmp_path.iterdir()) == []
 
 
 def test_interrupting_a_served_recording_leaves_nothing(tmp_path, rerun_env):
     w, g = _ports()
-    proc = subprocess.Popen([sys.executable, "-m", "explorer", "record", *RECORD_ARGS, "-o", str(tmp_path / "x.rrd"),
+    proc = subprocess.Popen([sys.executable, "-m", "eigenfoil.explorer", "record", *RECORD_ARGS, "-o", str(tmp_path / "x.rrd"),
                              "--serve", "--port", str(w), "--grpc-port", str(g)],
                             cwd=ROOT, env=rerun_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

@@ -1,6 +1,6 @@
 """Classical references (Theodorsen, Possio M = 0.5) and the typical-section V-g flutter solver.
 
-Independent values: ../shared/notes/validation.md and ../shared/spec/equations.md ("Classical checks").
+Independent values: docs/validation.md and docs/validation.md.
 Conventions: omega_bar = omega c / V, h down per h/c, alpha nose-up per radian, c_m = M/(q c^2) about the axis.
 """
 import dataclasses
@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from numpy.polynomial import Polynomial
 
-from core import references as ref
-from core.references import interpolate_coefficients, possio_m05, theodorsen, theodorsen_coefficients
-from core.typical_section import (PRESETS, TypicalSection, qhat_from_coefficients, theodorsen_qhat,
+from eigenfoil.core.references import classical as ref
+from eigenfoil.core.references import interpolate_coefficients, possio_m05, theodorsen, theodorsen_coefficients
+from eigenfoil.core.typical_section import (PRESETS, TypicalSection, qhat_from_coefficients, theodorsen_qhat,
                                   transfer_moment, transfer_pitch_axis, vg_flutter, vg_flutter_fn)
 
 KEYS = ref.COEFFICIENTS
@@ -96,17 +96,14 @@ def test_possio_reads_and_converts():
     assert p["x_p"] == 0.25 and p["mach"] == 0.5
 
 
-def test_possio_path_resolution(tmp_path, monkeypatch):
+def test_possio_path_resolution(tmp_path):
+    """The shipped table, a copy given as a file or as its folder, and a missing one (FileNotFoundError)."""
     src = ref._possio_path()
-    (tmp_path / "data").mkdir()
-    shutil.copy(src, tmp_path / "data" / src.name)
-    monkeypatch.setenv("EIGENFOIL_SHARED", str(tmp_path))
-    assert ref._possio_path() == tmp_path / "data" / src.name
-    np.testing.assert_array_equal(possio_m05()["cl_alpha"], possio_m05(src)["cl_alpha"])
-    np.testing.assert_array_equal(possio_m05(tmp_path)["cl_h"], possio_m05(src)["cl_h"])  # a shared folder
-    monkeypatch.setenv("EIGENFOIL_SHARED", str(tmp_path / "nowhere"))
+    shutil.copy(src, tmp_path / src.name)
+    np.testing.assert_array_equal(possio_m05(tmp_path / src.name)["cl_alpha"], possio_m05()["cl_alpha"])
+    np.testing.assert_array_equal(possio_m05(tmp_path)["cl_h"], possio_m05(src)["cl_h"])
     with pytest.raises(FileNotFoundError):
-        possio_m05()
+        possio_m05(tmp_path / "nowhere")
 
 
 def test_possio_low_frequency_limits():

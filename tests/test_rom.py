@@ -16,11 +16,10 @@ import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 from test_eigenmodes import convected_wave, dense_spectrum  # noqa: E402
 
-from core.eigenmodes import QuadraticPencil, blas_threads, circle, eigenmodes  # noqa: E402
-from core.rom import FrequencyModel, arnoldi_rom, eigenmode_rom, error_factor  # noqa: E402
+from eigenfoil.core.eigenmodes import QuadraticPencil, blas_threads, circle, eigenmodes  # noqa: E402
+from eigenfoil.core.reductors import FrequencyModel, arnoldi_rom, eigenmode_rom, error_factor  # noqa: E402
 
 EXACT = 1e-8  # "reproduces the direct solve": max |y_rom - y| / max |y| over the frequencies
 

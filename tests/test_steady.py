@@ -1,10 +1,10 @@
-"""Steady full-potential solver against independent references (../shared/notes/validation.md)."""
+"""Steady full-potential solver against independent references (docs/validation.md)."""
 import numpy as np
 import pytest
 
-from core import steady
-from core.geometry import load_airfoil
-from core.grid import make_ogrid
+from eigenfoil.core import steady
+from eigenfoil.core.geometry import load_airfoil
+from eigenfoil.core.grid import make_ogrid
 
 
 def complex_step_jacobian(disc, U, flow, cols):
@@ -160,7 +160,7 @@ def test_naca64a010_transonic_cold_start():
 @pytest.mark.parametrize("mach,alpha", [(0.8, 1.25), (0.85, 1.0)])
 def test_strong_transonic_cases_converge_from_cold_start(grid_default, disc_default, mach, alpha):
     """The AGARD AR-211 Euler cases (Euler c_l = 0.36): a conservative full-potential solution must have more lift
-    and shocks further aft (../shared/notes/validation.md). Measured (129x51, nu0 = 0.1): c_l 1.088 at (0.8, 1.25),
+    and shocks further aft (docs/validation.md). Measured (129x51, nu0 = 0.1): c_l 1.088 at (0.8, 1.25),
     the upper surface supersonic to the trailing edge; 0.590 at (0.85, 1), lower shock at x = 0.64."""
     sol = steady.solve_steady(grid_default, mach, alpha, disc=disc_default)
     assert sol.residual <= 1e-10

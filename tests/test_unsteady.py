@@ -1,13 +1,14 @@
 """Linearised unsteady flow (equation 7) against independent references: complex-step and finite-difference
 linearisations of the discrete residual, the steady solver, a pure grid deformation (which must change nothing),
 Theodorsen (NACA 0006 at M = 0.1 and the zero-thickness limit), a second method for the thick airfoil (the
-incompressible panel method of core.panel_method) and the far-field/grid convergence."""
+incompressible panel method of core.references.panel_method) and the far-field/grid convergence."""
 import numpy as np
 import pytest
 
-from core import panel_method, references, steady, unsteady
-from core.geometry import load_airfoil, naca4
-from core.grid import blending, make_ogrid
+from eigenfoil.core import references, steady, unsteady
+from eigenfoil.core.references import panel_method
+from eigenfoil.core.geometry import load_airfoil, naca4
+from eigenfoil.core.grid import blending, make_ogrid
 
 H = 1e-30
 
@@ -216,7 +217,7 @@ def test_theodorsen_naca0006_moment(naca0006_m01):
 
 
 def test_panel_method_thin_airfoil_is_theodorsen():
-    """The reference itself: the panel method (core.panel_method) on NACA 0001 against Theodorsen, within 1% and
+    """The reference itself: the panel method (core.references.panel_method) on NACA 0001 against Theodorsen, within 1% and
     0.5 deg (measured 0.72%, 0.21 deg; the 1% thickness adds about 0.8% at low frequency)."""
     w = np.array([0.1, 0.5, 1.0, 2.0])
     pm = panel_method.panel_response(naca4("0001", closed_te=True), w)
@@ -261,7 +262,7 @@ def test_theodorsen_zero_thickness_limit():
 
 def test_possio_zero_thickness_limit():
     """NACA 0004 and 0002 at M = 0.5, extrapolated linearly to zero thickness, against the compressible flat plate
-    (Possio, ../shared/data/possio_flat_plate_m05.txt, interpolated by core.references): c_l within 5% (complex
+    (Possio, core/data/possio_flat_plate_m05.txt, interpolated by core.references): c_l within 5% (complex
     difference; measured 0.2-4.4%, largest at omega = 2 and around 0.4, where the far field is weakest). NACA 0006
     itself is 6-8% off: its steady lift slope alone is 6% above 2 pi / beta."""
     w = np.array([0.1, 0.2, 0.4, 0.5, 0.7, 1.0, 1.5, 2.0])

@@ -1,4 +1,4 @@
-"""Flutter boundary against Mach number: independent points (core.case.run_case each), run serially, on local Dask
+"""Flutter boundary against Mach number: independent points (core.flutter_case.run_case each), run serially, on local Dask
 worker processes or on an existing dask.distributed cluster, with every finished point appended to a CSV file at
 once (flushed and fsynced), so a crash loses nothing finished and a rerun skips the finished points.
 
@@ -18,8 +18,10 @@ Workers on an external cluster need eigenfoil importable (installed); the airfoi
 """
 from __future__ import annotations
 
+import asyncio
 import csv
 import io
+import logging
 import math
 import os
 import socket
@@ -29,10 +31,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .aero_rom import DEFAULT_STATES
+from .aeroelastic import default_u_hi, rom_error_near_flutter, u_bar_grid
+from .airfoil_rom import DEFAULT_STATES
+from .eigenmodes import blas_threads
+from .flutter_case import check_shift_or_auto, resolve_section, run_case
+from .geometry import Airfoil, load_airfoil
+from .steady import ConvergenceError, check_condition
 from .typical_section import TypicalSection
 
-__all__ = ["BoundaryCase", "COLUMNS", "CASE_COLUMNS", "compute_point", "read_rows", "run_boundary", "parse_mach",
+__all__ = ["BoundarySpec", "COLUMNS", "CASE_COLUMNS", "compute_point", "read_rows", "run_boundary", "parse_mach",
            "SchedulerError", "dip", "SCHEDULER_TIMEOUT", "flutter_boundary", "connect"]
 
 SCHEDULER_TIMEOUT = 5.0  # seconds to reach an existing scheduler (the whole error must come within 10 s)
@@ -52,7 +59,7 @@ class SchedulerError(RuntimeError):
 
 
 @dataclass(frozen=True)
-class BoundaryCase:
+class BoundarySpec:
     """Everything but the Mach number of one boundary point. airfoil: a core.geometry.Airfoil (pickled to the
     workers as coordinates); grid: (ni, nj); u_max: upper end of the flutter search (None: 4 sqrt(mu))."""
 
@@ -62,15 +69,14 @@ class BoundaryCase:
     grid: tuple = (129, 51)
     radius: float = 10.0
     states: int = DEFAULT_STATES
-    shift: complex | str = "auto"  # a complex shift or "auto" (tuned to the flutter point: core.case)
+    shift: complex | str = "auto"  # a complex shift or "auto" (tuned to the flutter point: core.flutter_case)
     u_max: float | None = None
     u_points: int = 200
     max_iter: int | None = None
 
     @property
     def u_hi(self) -> float:
-        from .aeroelastic import default_u_hi
-
+        """The upper end of the flutter search: u_max, or 4 sqrt(mu)."""
         return float(self.u_max) if self.u_max is not None else default_u_hi(self.section)
 
     def key(self) -> dict:
@@ -105,13 +111,9 @@ def _fmt(x) -> str:
     return str(x)
 
 
-def compute_point(case: BoundaryCase, mach: float) -> dict:
+def compute_point(case: BoundarySpec, mach: float) -> dict:
     """One boundary point: the CSV row (strings) of run_case at this Mach number. Never raises for a failed point
     (status no-convergence / error); single-threaded BLAS (many small dense products, one sparse LU)."""
-    from .case import run_case
-    from .eigenmodes import blas_threads
-    from .steady import ConvergenceError
-
     t0 = time.perf_counter()
     row = {c: "" for c in COLUMNS}
     row.update(case.key())
@@ -120,7 +122,7 @@ def compute_point(case: BoundaryCase, mach: float) -> dict:
     opts = {} if case.max_iter is None else {"max_iter": int(case.max_iter)}
     try:
         with blas_threads(1):
-            u = np.linspace(0.5, case.u_hi, int(case.u_points))
+            u = u_bar_grid(case.section, case.u_hi, case.u_points)
             c = run_case(case.airfoil, mach, case.alpha, grid=tuple(case.grid), radius=case.radius,
                          section=case.section, states=case.states, shift=case.shift, u_bar=u,
                          steady_options=opts)
@@ -142,10 +144,8 @@ def compute_point(case: BoundaryCase, mach: float) -> dict:
     if f is None:
         row.update(status="no-flutter", message=c.locus.message)
     else:
-        from .aeroelastic import CHECK_FACTORS, rom_accuracy
-
         with blas_threads(1):
-            err = float(np.max(rom_accuracy(c.rom, c.ops, c.section, f.omega_bar * np.array(CHECK_FACTORS))))
+            err = float(np.max(rom_error_near_flutter(c.rom, c.ops, c.section, f.omega_bar)[1]))
         row.update(status="flutter", reduced_velocity=_fmt(f.reduced_velocity), speed_index=_fmt(f.speed_index),
                    frequency_ratio=_fmt(f.frequency_ratio), omega_bar=_fmt(f.omega_bar), branch=str(f.branch),
                    structural_branch=_fmt(f.structural), rom_error=_fmt(err),
@@ -176,7 +176,7 @@ def read_rows(path) -> list[dict]:
     return rows
 
 
-def _check_existing(path, case: BoundaryCase) -> list[dict]:
+def _check_existing(path, case: BoundarySpec) -> list[dict]:
     rows = read_rows(path)
     key = case.key()
     for r in rows:
@@ -267,8 +267,6 @@ def _probe(address: str, timeout: float = SCHEDULER_TIMEOUT) -> None:
     """Ask the process at ``address`` who it is (one RPC in a private event loop, bounded by ``timeout``);
     SchedulerError unless a Dask scheduler answers. A failed Client would instead leave an object whose clean-up
     blocks the exit for another 16 s."""
-    import asyncio
-
     from distributed.core import rpc
 
     async def ask():
@@ -316,7 +314,6 @@ def connect(scheduler: str | None, workers: int, n_tasks: int):
     except ImportError as exc:
         raise SchedulerError(f"dask.distributed is not installed ({exc}); install 'dask[distributed]' or use "
                              "--workers 0 (serial)") from None
-    import logging
 
     if scheduler:
         _probe(scheduler)  # SchedulerError within SCHEDULER_TIMEOUT, before any Client exists
@@ -336,7 +333,7 @@ def connect(scheduler: str | None, workers: int, n_tasks: int):
     return client, cluster
 
 
-def run_boundary(case: BoundaryCase, machs, path, scheduler: str | None = None, workers: int | None = None,
+def run_boundary(case: BoundarySpec, machs, path, scheduler: str | None = None, workers: int | None = None,
                  progress=None) -> list[dict]:
     """Compute the flutter boundary at the Mach numbers ``machs`` into the CSV ``path``.
 
@@ -408,15 +405,10 @@ def flutter_boundary(airfoil, alpha: float, machs, section="isogai-a", grid=(129
                      max_iter: int | None = None) -> list[dict]:
     """Convenience wrapper of run_boundary: airfoil a name, file or Airfoil; section a preset name or TypicalSection;
     machs an array or a 'start:stop:step' string; path None keeps the rows in memory only (no CSV)."""
-    from .case import check_shift_or_auto, resolve_section
-    from .geometry import Airfoil, load_airfoil
-    from .steady import FlowCondition
-
     sec = resolve_section(section)
     m = parse_mach(machs) if isinstance(machs, str) else np.asarray(machs, float).ravel()
-    for mm in m:
-        FlowCondition(float(mm), alpha)
+    check_condition(m, alpha)
     foil = airfoil if isinstance(airfoil, Airfoil) else load_airfoil(str(airfoil))
-    case = BoundaryCase(foil, float(alpha), sec, tuple(int(v) for v in grid), float(radius), int(states),
+    case = BoundarySpec(foil, float(alpha), sec, tuple(int(v) for v in grid), float(radius), int(states),
                         check_shift_or_auto(shift), u_max, max_iter=max_iter)
     return run_boundary(case, m, path, scheduler=scheduler, workers=workers, progress=progress)

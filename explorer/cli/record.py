@@ -1,49 +1,64 @@
-"""The ``eigenfoil record``, ``eigenfoil record boundary`` and ``eigenfoil view`` subcommands (Rerun recordings;
-the logging functions and the entity tree are in explorer/recording.py).
+"""``eigenfoil record``: one aeroelastic case recorded to a Rerun recording (.rrd).
 
-* ``eigenfoil record --airfoil A --mach M --alpha DEG [--grid 129x51] [--radius 10] [--max-iter N]
-  [--structure isogai-a] [--a V --x-alpha V --r-alpha2 V --mu V --omega-ratio V] [--states 73] [--shift 0.5,0.5]
-  [--u-max U] [--circle 0,0.5,0.8 | --box X0,X1,Y0,Y1 | --count N] [--sigma RE,IM] [--corrections 5]
-  [--omega 0:2:41] [--modes 6] [--phases 16] -o recordings/NAME.rrd [--serve [--port 9090] [--grpc-port 9876]]``
-  runs one aeroelastic case (core.case.run_case: steady flow, operators about the elastic axis, Arnoldi-Ritz
-  ROM, root locus, flutter), the eigenmodes in the region (core.eigenmodes.eigenmodes), an eigenmode ROM from them
-  (core.rom.eigenmode_rom) and the direct frequency response (core.unsteady.frequency_response), and records
-  everything to NAME.rrd (written atomically). The structure and ROM options are those of ``eigenfoil flutter``,
-  the region options those of ``eigenfoil eigen``.
-* ``eigenfoil record boundary --airfoil A --alpha DEG --mach START:STOP:STEP|LIST [same case, structure, ROM and
-  region options] [--no-eigenmodes] -o recordings/NAME.rrd [--serve ...]`` runs run_case at every Mach number
-  (serially, in this process; the same u_bar points as core.boundary.compute_point) and records each point on the
-  mach_x1000 timeline as it finishes, then the boundary itself.
-* With ``--serve`` both also stream every result as it is computed (Newton steps, Krylov rounds, each Mach point) to
-  a Rerun web viewer (the rerun CLI of rerun-sdk, bound to 127.0.0.1), print its address first, save the file, and
-  keep serving until Ctrl-C.
-* ``eigenfoil view FILE.rrd [--port 9090] [--grpc-port 9876]`` serves the Rerun web viewer for a file on 127.0.0.1,
-  prints the address and serves until Ctrl-C (exit 0).
+    eigenfoil record --airfoil A --mach M --alpha DEG [--grid 129x51] [--radius 10] [--max-iter N]
+        [--structure isogai-a] [--a V --x-alpha V --r-alpha2 V --mu V --omega-ratio V] [--states 121]
+        [--shift RE,IM|auto] [--u-max U] [--circle 0,0.5,0.8 | --box X0,X1,Y0,Y1 | --count N] [--eigen-shift RE,IM]
+        [--corrections 5] [--omega 0:2:41] [--modes 6] [--phases 16] -o recordings/NAME.rrd
+        [--serve [--port 9090] [--grpc-port 9876]]
+
+runs one aeroelastic case (core.flutter_case.run_case: steady flow, operators about the elastic axis, Arnoldi-Ritz
+ROM, root locus, flutter), the eigenmodes in the region (core.eigenmodes.eigenmodes), an eigenmode ROM from them
+(core.airfoil_rom.eigen) and the direct frequency response (core.unsteady.frequency_response), and records
+everything to NAME.rrd (written atomically; the entity tree is in explorer/recording.py). The structure and ROM
+options are those of ``eigenfoil flutter``, the region options those of ``eigenfoil eigen``; ``--eigen-shift`` (once
+``--sigma``, still accepted) is the shift of the eigenvalue search. With ``--serve`` every result is also streamed
+as it is computed to a Rerun web viewer on 127.0.0.1, whose address is printed first; it serves until Ctrl-C.
 
 Exit codes as the rest of the CLI: 0 ok, 2 bad input (one line on stderr, nothing written: no file under the final
-name and no temporary file), 3 no convergence (single case), 130 interrupted (nothing written).
+name and no temporary file), 3 no convergence, 130 interrupted (nothing written).
 """
 from __future__ import annotations
 
 import argparse
-import signal
 import time
-from contextlib import contextmanager
 from typing import TextIO
 
-from . import cli, flutter_cli, rom_cli
-from .cli import EXIT_OK, InputError, NoConvergence, _one_line
+import numpy as np
+
+from eigenfoil.core import airfoil_rom
+from eigenfoil.core.aeroelastic import u_bar_grid
+from eigenfoil.core.eigenmodes import blas_threads, circle, eigenmodes
+from eigenfoil.core.flutter_boundary import BoundarySpec, parse_mach, shift_text
+from eigenfoil.core.flutter_case import DEFAULT_SHIFT, run_case
+from eigenfoil.core.steady import ConvergenceError, check_condition
+from eigenfoil.core.unsteady import frequency_response
+
+from .. import recording as R
+from ..blueprint import boundary_blueprint, bounds_of, case_blueprint
+from ..viewer import ViewerError, WebViewer
+from .common import (EXIT_OK, InputError, add_port_arguments, add_region_arguments, add_rom_arguments, add_structure_arguments,
+                     flow_case, no_convergence, one_line, parse_omega, parse_region, parse_shift, rom_options, say,
+                     sigterm_as_interrupt, typical_section)
+
 
 DEFAULT_CIRCLE = (0.0, 0.5, 0.8)  # ROM1 of the paper: the eigenvalues within 0.8 of 0.5j
+
+
 DEFAULT_OMEGA = "0:2:41"
-DEFAULT_WEB_PORT = 9090
-DEFAULT_GRPC_PORT = 9876
+
+
+
+
+
+
 MAX_MODES = 64
+
+
 MAX_PHASES = 360
 
 
-def add_subcommands(sub) -> None:
-    """Register ``record`` (with ``record boundary`` when core provides a flutter boundary) and ``view``."""
+def add_parser(sub) -> None:
+    """Register ``record`` and ``record boundary`` on the subparsers ``sub``."""
     rec = sub.add_parser(
         "record",
         help="record a case (flow, eigenmodes, responses, root locus) to a Rerun .rrd file",
@@ -55,38 +70,7 @@ def add_subcommands(sub) -> None:
     )
     _add_record_arguments(rec, required=False)
     rec.set_defaults(func=cmd_record)
-    kinds = rec.add_subparsers(dest="record_kind", metavar="[boundary]", required=False)
-    if _boundary_api() is not None:
-        bd = kinds.add_parser("boundary", help="record a flutter-boundary sweep over Mach numbers",
-                              description="Record a flutter-boundary sweep on a Mach timeline.")
-        _add_record_arguments(bd, required=False, boundary=True)
-        bd.set_defaults(func=cmd_record_boundary)
-
-    vw = sub.add_parser(
-        "view",
-        help="serve the Rerun web viewer for an .rrd file on 127.0.0.1",
-        description="Serve the Rerun web viewer (the rerun CLI shipped with rerun-sdk, offline) for a recording, "
-        "listening on 127.0.0.1 only, print its address and serve until Ctrl-C.",
-        epilog="Exit codes: 0 ok (stopped with Ctrl-C), 2 bad input.",
-    )
-    vw.add_argument("file", metavar="FILE.rrd", help="a Rerun recording")
-    _add_port_arguments(vw)
-    vw.set_defaults(func=cmd_view)
-
-
-def _boundary_api():
-    try:
-        from core import boundary  # noqa: F401  (issue 5)
-    except ImportError:
-        return None
-    return getattr(boundary, "flutter_boundary", None)
-
-
-def _add_port_arguments(p) -> None:
-    p.add_argument("--port", type=int, default=DEFAULT_WEB_PORT, metavar="W",
-                   help=f"web viewer port on 127.0.0.1 (default {DEFAULT_WEB_PORT})")
-    p.add_argument("--grpc-port", type=int, default=DEFAULT_GRPC_PORT, metavar="G",
-                   help=f"gRPC port of the viewer's data proxy on 127.0.0.1 (default {DEFAULT_GRPC_PORT})")
+    _add_boundary_parser(rec.add_subparsers(dest="record_kind", metavar="[boundary]", required=False))
 
 
 def _add_record_arguments(p, required: bool, boundary: bool = False) -> None:
@@ -98,12 +82,13 @@ def _add_record_arguments(p, required: bool, boundary: bool = False) -> None:
     p.add_argument("--grid", default="129x51", metavar="NIxNJ", help="O-grid nodes around x outward (default 129x51)")
     p.add_argument("--radius", type=float, default=10.0, metavar="R", help="outer radius in chords (default 10)")
     p.add_argument("--max-iter", type=int, default=None, metavar="N", help="Newton steps per continuation stage")
-    flutter_cli._structure_arguments(p)
-    flutter_cli._rom_arguments(p)
-    rom_cli._add_region_arguments(p, required=False, with_count=True)
-    p.add_argument("--sigma", default=None, metavar="RE,IM",
+    add_structure_arguments(p)
+    add_rom_arguments(p)
+    add_region_arguments(p, required=False, with_count=True)
+    p.add_argument("--eigen-shift", "--sigma", dest="sigma", default=None, metavar="RE,IM",
                    help="shift of the eigenvalue search (and of the eigenmode ROM) (default: the centre of the circle "
-                   "or box, 0 for --count); without a region: --circle 0,0.5,0.8 (the paper's ROM1)")
+                   "or box, 0 for --count); without a region: --circle 0,0.5,0.8 (the paper's ROM1). --sigma is the "
+                   "older spelling")
     if boundary:
         p.add_argument("--mach", metavar="SPEC",
                        help="Mach numbers: start:stop:step (e.g. 0.5:0.85:0.025) or a comma list")
@@ -122,26 +107,21 @@ def _add_record_arguments(p, required: bool, boundary: bool = False) -> None:
     p.add_argument("-o", "--output", metavar="FILE.rrd", help="the recording to write (its folder must exist)")
     p.add_argument("--serve", action="store_true",
                    help="also stream to a Rerun web viewer on 127.0.0.1 while computing; serve until Ctrl-C")
-    _add_port_arguments(p)
-
-
-# ----------------------------------------------------------------------------------------------------------------------
-# Checks
+    add_port_arguments(p)
 
 
 def _region(args):
-    """--circle/--box/--count (explorer/rom_cli.py), default the paper's ROM1 circle."""
-    from core.eigenmodes import circle
-
-    region = rom_cli.parse_region(args)
+    """--circle/--box/--count, default the paper's ROM1 circle."""
+    region = parse_region(args)
     return circle(*DEFAULT_CIRCLE) if region is None else region
 
 
 def _sigma(text: str) -> complex:
+    """The --eigen-shift RE,IM."""
     try:
-        return rom_cli.parse_shift(text)
+        return parse_shift(text)
     except InputError as exc:
-        raise InputError(str(exc).replace("--shift", "--sigma")) from None
+        raise InputError(str(exc).replace("--shift", "--eigen-shift")) from None
 
 
 def _required(args, names) -> None:
@@ -152,15 +132,14 @@ def _required(args, names) -> None:
 
 def _check_common(args):
     """Checks shared by record and record boundary; returns (section, states, shift, u_max, output path)."""
-    from .recording import RecordingError, check_output_path
 
-    section = flutter_cli._section(args)
+    section = typical_section(args)
     if section.damping_h or section.damping_alpha:
         raise InputError("the root locus needs an undamped section")
-    states, shift, u_max = flutter_cli._rom_options(args, section)
+    states, shift, u_max = rom_options(args, section)
     try:
-        out = check_output_path(args.output)
-    except RecordingError as exc:
+        out = R.check_output_path(args.output)
+    except R.RecordingError as exc:
         raise InputError(f"argument -o/--output: {exc}") from None
     if args.serve:
         for name, port in (("--port", args.port), ("--grpc-port", args.grpc_port)):
@@ -177,45 +156,17 @@ def _structure_text(args, section) -> str:
             f"{section.elastic_axis:g} (pitch axis of the responses and of c_m)")
 
 
-@contextmanager
-def _sigterm_as_interrupt():
-    """SIGTERM raises KeyboardInterrupt (in the main thread), so that a terminated run still stops its viewer and
-    removes its temporary file."""
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-
-    try:
-        old = signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, old)
-
-
-def _say(stream: TextIO, text: str) -> None:
-    stream.write(text + "\n")
-    stream.flush()
-
-
 def _mb(path) -> float:
     return path.stat().st_size / 1e6
 
 
-# ----------------------------------------------------------------------------------------------------------------------
-# record
-
-
 def cmd_record(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
-    import numpy as np
+    """Run ``eigenfoil record``: check the options, then record one aeroelastic case; returns the exit code."""
 
-    from . import recording as R
 
     _required(args, ("airfoil", "mach", "alpha", "output"))
     section, states, shift, u_max, out = _check_common(args)
-    u_bar = flutter_cli._u_bar(section, u_max)
+    u_bar = u_bar_grid(section, u_max)
     region = _region(args)
     sigma = None if args.sigma is None else _sigma(args.sigma)
     if args.corrections < 0:
@@ -224,34 +175,25 @@ def cmd_record(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
         raise InputError(f"argument --modes: must be 0..{MAX_MODES}, got {args.modes}")
     if not 1 <= args.phases <= MAX_PHASES:
         raise InputError(f"argument --phases: must be 1..{MAX_PHASES}, got {args.phases}")
-    omega = cli.parse_omega(args.omega)
+    omega = parse_omega(args.omega)
     if np.unique(np.round(R.TIMELINE_SCALE * omega)).size != omega.size:
         raise InputError(f"argument --omega: frequencies must differ by at least 1/{R.TIMELINE_SCALE}")
-    case_in = cli._case(args)  # checks M, alpha, grid, radius, airfoil; builds the grid once (a cheap check)
+    case_in = flow_case(args)  # checks M, alpha, grid, radius, airfoil; builds the grid once (a cheap check)
 
     t_start = time.perf_counter()
-    with _sigterm_as_interrupt():
+    with sigterm_as_interrupt():
         return _record(args, stdout, out, section, states, shift, u_bar, region, sigma, omega, case_in, t_start)
 
 
 def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, omega, case_in, t_start) -> int:
-    import numpy as np
 
-    from core.case import run_case
-    from core.eigenmodes import QuadraticPencil, blas_threads, eigenmodes
-    from core.aeroelastic import rom_inputs
-    from core.rom import eigenmode_rom
-    from core.steady import ConvergenceError
-    from core.unsteady import frequency_response
-
-    from . import recording as R
 
     viewer = None
     clock = R.Clock()
     try:
         viewer = _start_viewer(args, stdout)
         modes_planned = list(range(args.modes))
-        bp = R.case_blueprint(modes=modes_planned)
+        bp = case_blueprint(modes=modes_planned)
         try:
             recording = R.Recording(out, grpc_url=viewer.grpc_url if viewer else None, blueprint=bp)
         except R.RecordingError as exc:
@@ -274,17 +216,13 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
                 steady_options["max_iter"] = args.max_iter
             ni, nj = case_in.grid.shape
             try:
-                case = run_case(case_in.foil, case_in.mach, case_in.alpha, grid=(ni, nj), radius=case_in.grid.radius,
+                case = run_case(case_in.foil, case_in.mach, case_in.alpha, grid_object=case_in.grid,
                                 section=section, states=states, shift=shift, u_bar=u_bar, progress=progress,
                                 steady_options=steady_options)
             except ConvergenceError as exc:
-                steps = len(exc.history)
-                raise NoConvergence(
-                    f"Newton's method did not converge for {case_in.describe()}: last scaled residual "
-                    f"{exc.residual:.3e} after {steps} Newton step{'' if steps == 1 else 's'}; try a finer --grid, "
-                    "a lower --mach, a smaller --alpha or a larger --max-iter") from None
+                raise no_convergence(case_in, exc) from None
             except ValueError as exc:
-                raise InputError(_one_line(exc)) from None
+                raise InputError(one_line(exc)) from None
             flow, ops = case.steady, case.ops
             clock(R.log_grid, rec, flow.grid)
             clock(R.log_steady, rec, flow)
@@ -292,15 +230,13 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
 
             timings = {f"run_case: {k}": v for k, v in case.timings.items()}
             t0 = time.perf_counter()
-            pencil = QuadraticPencil(ops.A0, ops.A1, ops.A2)
-            spectrum = eigenmodes(pencil, region=region, sigma=sigma, left=True, callback=R.KrylovLogger(rec))
+            spectrum = eigenmodes(ops.pencil, region=region, sigma=sigma, left=True, callback=R.KrylovLogger(rec))
             timings["eigenmodes"] = time.perf_counter() - t0
             ritz = case.rom.info.get("ritz")
             clock(R.log_spectrum, rec, spectrum, ritz=ritz)
             t0 = time.perf_counter()
             picked = clock(R.log_modes, rec, ops, spectrum, args.modes, args.phases)
 
-            b, d = rom_inputs(ops)
             t0 = time.perf_counter()
             responses = {"direct": {}, "eigenmode": {}, "arnoldi": {}}
             direct = frequency_response(ops, omega)
@@ -311,10 +247,9 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
             if len(spectrum):
                 t0 = time.perf_counter()
                 try:
-                    emodel = eigenmode_rom(pencil, b, spectrum=spectrum, n_corrections=args.corrections, T=ops.T0,
-                                           T1=ops.T1, d=d, input_names=R.MOTIONS, output_names=("cl", "cm"))
+                    emodel = airfoil_rom.eigen(ops, spec=spectrum, corrections=args.corrections).model
                 except ValueError as exc:  # e.g. left vectors missing for some eigenvalues
-                    emodel_note = f"not built: {_one_line(exc)}"
+                    emodel_note = f"not built: {one_line(exc)}"
                 else:
                     ye = emodel.outputs(omega)
                     timings["eigenmode ROM"] = time.perf_counter() - t0
@@ -350,15 +285,15 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
             }
             clock(R.log_info, rec, R.info_markdown(f"eigenfoil case: {case.airfoil}, M = {flow.mach:g}, alpha = "
                                             f"{flow.alpha_deg:g} deg", params, timings, R.VIEW_NOTES))
-            lam_pts = np.concatenate([R._plane(spectrum.eigenvalues), R._plane([spectrum.sigma])])
+            lam_pts = np.concatenate([R.plane(spectrum.eigenvalues), R.plane([spectrum.sigma])])
             ev = case.locus.eigenvalues[:, case.locus.branch_is_structural]
-            rf.send_blueprint(R.case_blueprint(
+            rf.send_blueprint(case_blueprint(
                 modes=picked,
-                spectrum_bounds=R.bounds_of(np.concatenate([lam_pts, R._region_outline(region)])
-                                            if R._region_outline(region) is not None else lam_pts),
-                locus_bounds=R.bounds_of(R._plane(ev)) if ev.size else None,
-                u_range=(R._seq(case.locus.u_bar[0]), R._seq(case.locus.u_bar[-1])),
-                omega_range=(R._seq(omega[0]), R._seq(omega[-1]))))
+                spectrum_bounds=bounds_of(np.concatenate([lam_pts, R.region_outline(region)])
+                                            if R.region_outline(region) is not None else lam_pts),
+                locus_bounds=bounds_of(R.plane(ev)) if ev.size else None,
+                u_range=(R.sequence_of(case.locus.u_bar[0]), R.sequence_of(case.locus.u_bar[-1])),
+                omega_range=(R.sequence_of(omega[0]), R.sequence_of(omega[-1]))))
             path = clock(rf.commit)
         _say_saved(stdout, path, t_start, clock, f"flutter: {case.locus.message}")
         return _serve_until_interrupt(stdout, viewer)
@@ -367,55 +302,82 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
             viewer.stop()
 
 
-# ----------------------------------------------------------------------------------------------------------------------
+def _say_saved(stdout, path, t_start, clock, what: str) -> None:
+    say(stdout, f"saved {path} ({_mb(path):.2f} MB; {time.perf_counter() - t_start:.1f} s, of which "
+                 f"{clock.seconds:.2f} s logging and writing; {what})")
+
+
+def _serve_until_interrupt(stdout, viewer) -> int:
+    """After a saved recording: keep serving the live viewer (if any) until Ctrl-C; the caller stops it."""
+    if viewer is not None:
+        say(stdout, f"serving {viewer.url} until Ctrl-C")
+        try:
+            viewer.wait()
+        except KeyboardInterrupt:
+            pass
+    return EXIT_OK
+
+
+def _start_viewer(args, stdout):
+    """The live web viewer of ``--serve`` (None without it); a port problem is bad input."""
+    if not args.serve:
+        return None
+
+    try:
+        viewer = WebViewer(args.port, args.grpc_port).start()
+    except ViewerError as exc:
+        raise InputError(str(exc)) from None
+    say(stdout, f"viewer: {viewer.url}")
+    return viewer
+
+
+# ---------------------------------------------------------------------------------------------------------------------
 # record boundary
 
 
-def cmd_record_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
-    import numpy as np
+def _add_boundary_parser(kinds) -> None:
+    """Register ``record boundary`` on the subparsers of ``record``."""
+    bd = kinds.add_parser("boundary", help="record a flutter-boundary sweep over Mach numbers",
+                          description="Record a flutter-boundary sweep on a Mach timeline.")
+    _add_record_arguments(bd, required=False, boundary=True)
+    bd.set_defaults(func=cmd_record_boundary)
 
-    from core.boundary import BoundaryCase, parse_mach
-    from core.steady import FlowCondition
+
+def cmd_record_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
+    """Run ``eigenfoil record boundary``: check the options, then record the sweep over Mach numbers; exit code."""
+
 
     _required(args, ("airfoil", "alpha", "mach", "output"))
     section, states, shift, u_max, out = _check_common(args)
     try:
         machs = parse_mach(args.mach)
     except ValueError as exc:
-        raise InputError(f"argument --mach: {_one_line(exc)}") from None
+        raise InputError(f"argument --mach: {one_line(exc)}") from None
     region = None if args.no_eigenmodes else _region(args)
     sigma = None if args.sigma is None else _sigma(args.sigma)
     first = argparse.Namespace(**{**vars(args), "mach": float(machs[0])})
-    case_in = cli._case(first)  # airfoil, alpha, grid, radius, max-iter
-    for m in machs:
-        try:
-            FlowCondition(float(m), case_in.alpha)
-        except ValueError as exc:
-            raise InputError(f"argument --mach: {_one_line(exc)}") from None
-    bcase = BoundaryCase(case_in.foil, case_in.alpha, section, tuple(case_in.grid.shape), case_in.grid.radius, states,
+    case_in = flow_case(first)  # airfoil, alpha, grid, radius, max-iter
+    try:
+        check_condition(machs, case_in.alpha)
+    except ValueError as exc:
+        raise InputError(f"argument --mach: {one_line(exc)}") from None
+    bcase = BoundarySpec(case_in.foil, case_in.alpha, section, tuple(case_in.grid.shape), case_in.grid.radius, states,
                          shift, u_max, max_iter=args.max_iter)
-    u_bar = np.linspace(0.5, bcase.u_hi, int(bcase.u_points))  # as core.boundary.compute_point
-    with _sigterm_as_interrupt():
+    u_bar = u_bar_grid(bcase.section, bcase.u_hi, bcase.u_points)  # as core.flutter_boundary.compute_point
+    with sigterm_as_interrupt():
         return _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, time.perf_counter())
 
 
 def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_start) -> int:
-    import numpy as np
 
-    from core.boundary import shift_text
-    from core.case import DEFAULT_SHIFT, run_case
-    from core.eigenmodes import QuadraticPencil, blas_threads, eigenmodes
-    from core.steady import ConvergenceError
 
-    from . import recording as R
-
-    mach_range = (R._seq(machs[0]), R._seq(machs[-1]))
+    mach_range = (R.sequence_of(machs[0]), R.sequence_of(machs[-1]))
     viewer = None
     clock = R.Clock()
     try:
         viewer = _start_viewer(args, stdout)
         recording = R.Recording(out, grpc_url=viewer.grpc_url if viewer else None,
-                                blueprint=R.boundary_blueprint(mach_range=mach_range))
+                                blueprint=boundary_blueprint(mach_range=mach_range))
         try:
             rf = recording.open()
         except R.RecordingError as exc:
@@ -452,9 +414,9 @@ def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_st
                                     section=bcase.section, states=bcase.states, shift=bcase.shift, u_bar=u_bar,
                                     steady_options=opts)
                 except ConvergenceError as exc:
-                    case, point["status"], message = None, "no-convergence", _one_line(exc)
+                    case, point["status"], message = None, "no-convergence", one_line(exc)
                 except (ValueError, ArithmeticError, np.linalg.LinAlgError, RuntimeError) as exc:
-                    case, point["status"], message = None, "error", f"{type(exc).__name__}: {_one_line(exc)}"
+                    case, point["status"], message = None, "error", f"{type(exc).__name__}: {one_line(exc)}"
                 spectrum = None
                 if case is not None:
                     if not grid_logged:
@@ -469,25 +431,24 @@ def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_st
                                      omega_bar=f.omega_bar, reduced_velocity=f.reduced_velocity)
                     if region is not None:
                         ops = case.ops
-                        spectrum = eigenmodes(QuadraticPencil(ops.A0, ops.A1, ops.A2), region=region, sigma=sigma,
-                                              left=False)
+                        spectrum = eigenmodes(ops.pencil, region=region, sigma=sigma, left=False)
                 clock(R.log_boundary_point, rec, m, case, spectrum, message)
                 if case is not None:
                     ev = case.locus.eigenvalues[:, case.locus.branch_is_structural]
-                    locus_pts.append(R._plane(ev))
+                    locus_pts.append(R.plane(ev))
                 points.append(point)
                 timings[f"M = {m:g}"] = time.perf_counter() - t0
-                _say(stdout, f"M = {m:g}: {message}")
+                say(stdout, f"M = {m:g}: {message}")
             clock(R.log_boundary, rec, points)
             timings["recording (logging so far)"] = clock.seconds
             timings["total"] = time.perf_counter() - t_start
             clock(R.log_info, rec, R.info_markdown(title, params, timings, BOUNDARY_NOTES))
-            spec_pts = (R._region_outline(region) if region is not None and R._region_outline(region) is not None
-                        else R._plane((DEFAULT_SHIFT if bcase.shift == "auto" else bcase.shift)
+            spec_pts = (R.region_outline(region) if region is not None and R.region_outline(region) is not None
+                        else R.plane((DEFAULT_SHIFT if bcase.shift == "auto" else bcase.shift)
                                       + 1.2 * np.exp(2j * np.pi * np.arange(8) / 8)))
-            rf.send_blueprint(R.boundary_blueprint(
-                mach_range=mach_range, spectrum_bounds=R.bounds_of(spec_pts),
-                locus_bounds=R.bounds_of(np.concatenate(locus_pts)) if locus_pts else None))
+            rf.send_blueprint(boundary_blueprint(
+                mach_range=mach_range, spectrum_bounds=bounds_of(spec_pts),
+                locus_bounds=bounds_of(np.concatenate(locus_pts)) if locus_pts else None))
             path = clock(rf.commit)
         n_fl = sum(p["status"] == "flutter" for p in points)
         _say_saved(stdout, path, t_start, clock, f"{len(points)} Mach points, {n_fl} with flutter")
@@ -507,70 +468,3 @@ BOUNDARY_NOTES = [
     "yellow high); the red dot is the flutter point.",
 ]
 
-
-# ----------------------------------------------------------------------------------------------------------------------
-# view
-
-
-def cmd_view(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
-    from .recording import RecordingError, WebViewer, check_rrd_file
-
-    try:
-        path = check_rrd_file(args.file)
-        viewer = WebViewer(args.port, args.grpc_port, file=str(path))
-    except RecordingError as exc:
-        raise InputError(str(exc)) from None
-    with _sigterm_as_interrupt():
-        return _view(viewer, path, stdout, stderr)
-
-
-def _view(viewer, path, stdout, stderr) -> int:
-    from .recording import RecordingError
-
-    try:
-        try:
-            viewer.start()
-        except RecordingError as exc:
-            raise InputError(str(exc)) from None
-        _say(stdout, f"viewer: {viewer.url}")
-        _say(stdout, f"serving {path} on 127.0.0.1 until Ctrl-C")
-        try:
-            code = viewer.wait()
-        except KeyboardInterrupt:
-            return EXIT_OK
-        if code != 0:
-            stderr.write(f"eigenfoil: error: the rerun viewer exited with code {code}: {viewer._last_line()}\n")
-            return 1
-        return EXIT_OK
-    finally:
-        viewer.stop()
-
-
-def _say_saved(stdout, path, t_start, clock, what: str) -> None:
-    _say(stdout, f"saved {path} ({_mb(path):.2f} MB; {time.perf_counter() - t_start:.1f} s, of which "
-                 f"{clock.seconds:.2f} s logging and writing; {what})")
-
-
-def _serve_until_interrupt(stdout, viewer) -> int:
-    """After a saved recording: keep serving the live viewer (if any) until Ctrl-C; the caller stops it."""
-    if viewer is not None:
-        _say(stdout, f"serving {viewer.url} until Ctrl-C")
-        try:
-            viewer.wait()
-        except KeyboardInterrupt:
-            pass
-    return EXIT_OK
-
-
-def _start_viewer(args, stdout):
-    """The live web viewer of ``--serve`` (None without it); a port problem is bad input."""
-    if not args.serve:
-        return None
-    from . import recording as R
-
-    try:
-        viewer = R.WebViewer(args.port, args.grpc_port).start()
-    except R.RecordingError as exc:
-        raise InputError(str(exc)) from None
-    _say(stdout, f"viewer: {viewer.url}")
-    return viewer

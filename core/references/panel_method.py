@@ -3,7 +3,7 @@ independent method for the thickness effects that Theodorsen's flat plate does n
 does not use it; tests/test_unsteady.py compares the two.
 
 Model (the same physics as the time-linearised solver in the limit M -> 0, equation (7) of
-../shared/spec/equations.md): potential flow about the airfoil at alpha = 0, small harmonic pitch and plunge, the wake
+docs/equations.md): potential flow about the airfoil at alpha = 0, small harmonic pitch and plunge, the wake
 on the line y = 0 behind the trailing edge, its potential jump convected with the mean flow along it,
 ``[phi](s) = Gamma exp(-j w int_0^s ds' / Ubar)`` (equations.md, "Time linearisation"), and equal pressure on the two
 trailing-edge panels (the unsteady Kutta condition).
@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import Airfoil
+from ..geometry import Airfoil
 
 __all__ = ["panel_response"]
 

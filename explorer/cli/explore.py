@@ -1,7 +1,7 @@
 """``eigenfoil explore``: serve the browser explorer (explorer/app.py) for one case.
 
     eigenfoil explore [--airfoil A] [--mach M] [--alpha DEG] [--structure isogai-a] [--grid 129x51] [--radius 10]
-                      [--method arnoldi|eigenmode] [--states K] [--shift RE,IM] [--host 127.0.0.1] [--port 8080]
+                      [--method arnoldi|eigen] [--states K] [--shift RE,IM] [--host 127.0.0.1] [--port 8080]
 
 The server starts at once and prints its address on stdout; the case is computed in the background (progress on
 stderr and in the page). It serves until Ctrl-C (or SIGTERM). It listens on 127.0.0.1 unless --host says otherwise,
@@ -16,11 +16,18 @@ import signal
 import threading
 from typing import TextIO
 
-LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
+from eigenfoil.core.conventions import ROM_ALIASES, ROM_METHODS
+from eigenfoil.core.geometry import AirfoilError
+from eigenfoil.core.grid import GridError, parse_grid
+from eigenfoil.core.steady import check_condition
+
+from ..analysis import CaseSpec, RomSpec, section_for
+from ..app import Explorer
+from .common import InputError, airfoil, one_line
 
 
-def add_subcommand(sub, case_error) -> None:
-    """Register ``explore`` on the subparsers of explorer/cli.py (case_error: its InputError class)."""
+def add_parser(sub) -> None:
+    """Register ``explore`` on the subparsers ``sub``."""
     p = sub.add_parser(
         "explore",
         help="serve the browser explorer of a case (viser): live ROM, root locus and flutter",
@@ -38,34 +45,33 @@ def add_subcommand(sub, case_error) -> None:
                    help="typical-section preset (default isogai-a: a = -2, x_alpha = 1.8, r_alpha^2 = 3.48, mu = 60)")
     p.add_argument("--grid", default="129x51", metavar="NIxNJ", help="O-grid nodes (default 129x51)")
     p.add_argument("--radius", type=float, default=10.0, metavar="R", help="outer radius in chords (default 10)")
-    p.add_argument("--method", default="arnoldi", choices=("arnoldi", "eigenmode"), help="initial ROM method")
+    p.add_argument("--method", default="arnoldi", choices=ROM_METHODS + tuple(ROM_ALIASES), metavar="arnoldi|eigen",
+                   help="initial ROM method (eigenmode: the older spelling of eigen)")
     p.add_argument("--states", type=int, default=40, metavar="K", help="initial Arnoldi-Ritz states (default 40)")
     p.add_argument("--shift", default="0.5,0.5", metavar="RE,IM", help="initial complex shift (default 0.5,0.5)")
     p.add_argument("--host", default="127.0.0.1",
                    help="address to listen on (default 127.0.0.1; any other address is reachable by others: a "
                    "warning is printed)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; the next free one if taken)")
-    p.set_defaults(func=lambda args, out, err: cmd_explore(args, out, err, case_error))
+    p.set_defaults(func=cmd_explore)
 
 
-def _specs(args, InputError):
-    from core.grid import GridError, parse_grid
-    from core.steady import FlowCondition
-    from explorer.app import CaseSpec, RomSpec, section_for
-    from explorer.cli import _airfoil
+LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
+
+
+def _specs(args):
+    """The CaseSpec and RomSpec of the options, checked (InputError before anything starts)."""
 
     for name in ("mach", "alpha", "radius"):
         if not math.isfinite(getattr(args, name)):
             raise InputError(f"argument --{name}: must be a finite number, got {getattr(args, name)}")
     try:
-        FlowCondition(args.mach, args.alpha)
+        check_condition(args.mach, args.alpha)
         grid = parse_grid(args.grid)
         section_for(args.structure)
-        _airfoil(args.airfoil)
-    except (GridError, ValueError) as exc:
-        raise InputError(" ".join(str(exc).split())) from None
-    except Exception as exc:  # AirfoilError and the like
-        raise InputError(" ".join(str(exc).split()) or type(exc).__name__) from None
+        airfoil(args.airfoil)
+    except (AirfoilError, GridError, ValueError) as exc:
+        raise InputError(one_line(exc)) from None
     if not 2 <= args.radius <= 1000:
         raise InputError(f"argument --radius: 2 <= R <= 1000 chords, got {args.radius:g}")
     try:
@@ -83,13 +89,13 @@ def _specs(args, InputError):
     return CaseSpec(args.airfoil, float(args.mach), float(args.alpha), grid, float(args.radius), args.structure), rom
 
 
-def cmd_explore(args: argparse.Namespace, stdout: TextIO, stderr: TextIO, InputError) -> int:
-    case, rom = _specs(args, InputError)
+def cmd_explore(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
+    """Run ``eigenfoil explore`` until Ctrl-C or SIGTERM; returns the exit code."""
+    case, rom = _specs(args)
     if args.host not in LOCAL_HOSTS:
         stderr.write(f"eigenfoil: warning: serving on {args.host}: anyone who can reach this address can use the "
                      "explorer (it has no authentication); use --host 127.0.0.1 to keep it local\n")
         stderr.flush()
-    from explorer.app import Explorer
 
     last = {"stage": None}
 
@@ -118,3 +124,4 @@ def cmd_explore(args: argparse.Namespace, stdout: TextIO, stderr: TextIO, InputE
         ex.stop()
         signal.signal(signal.SIGTERM, old)
     return 0
+

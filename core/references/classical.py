@@ -1,6 +1,6 @@
 """Classical unsteady flat-plate references: Theodorsen (M = 0) and a tabulated Possio solution (M = 0.5).
 
-Conventions (the project's, ../shared/spec/equations.md, "Units and conventions"):
+Conventions (the project's, docs/conventions.md):
 
 - lengths in chords (c = 1), speeds in V, reduced frequency omega_bar = omega c / V, classical k = omega_bar / 2;
 - time factor exp(+j omega t); coefficients are complex first-harmonic amplitudes per unit motion;
@@ -12,7 +12,6 @@ Every function here returns the four coefficients cl_h, cl_alpha, cm_h, cm_alpha
 """
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -80,29 +79,16 @@ def theodorsen_coefficients(omega_bar, x_p=0.25):
     }
 
 
-def shared_dir(path=None):
-    """The shared folder: the argument, else $EIGENFOIL_SHARED, else ../shared relative to the repository root."""
-    if path is not None:
-        return Path(path)
-    env = os.environ.get("EIGENFOIL_SHARED")
-    if env:
-        return Path(env)
-    return Path(__file__).resolve().parents[2] / "shared"
-
-
 def _possio_path(path=None):
-    """Resolve the Possio table: a file path, a shared folder (holding data/<file>), $EIGENFOIL_SHARED, or the copy
-    shipped in core/data."""
+    """The Possio table: ``path`` (a file, or a folder holding it) or the copy shipped in core/data."""
     if path is not None:
         p = Path(path)
         if p.is_dir():
-            p = p / "data" / POSSIO_FILE if (p / "data" / POSSIO_FILE).exists() else p / POSSIO_FILE
-    elif os.environ.get("EIGENFOIL_SHARED"):
-        p = shared_dir() / "data" / POSSIO_FILE
-    else:  # the copy shipped with the package (../shared/data/, unchanged)
-        p = Path(__file__).resolve().parent / "data" / POSSIO_FILE
+            p = p / POSSIO_FILE
+    else:
+        p = Path(__file__).resolve().parents[1] / "data" / POSSIO_FILE
     if not p.is_file():
-        raise FileNotFoundError(f"Possio table not found: {p} (pass path= or set EIGENFOIL_SHARED)")
+        raise FileNotFoundError(f"Possio table not found: {p}")
     return p
 
 

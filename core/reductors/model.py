@@ -48,10 +48,13 @@ u_bar, so a root locus re-solves a (k + 4) problem per u_bar. At lam = j w this 
 """
 from __future__ import annotations
 
+import io
+import json
 from dataclasses import dataclass, field
 from typing import NamedTuple, Sequence
 
 import numpy as np
+import scipy.linalg as sla
 
 __all__ = ["FrequencyModel", "Descriptor", "AeroRows", "as_rhs", "as_feedthrough", "output_map", "model_bytes",
            "load_model", "FILE_FORMAT", "FILE_EQUATIONS"]
@@ -250,8 +253,6 @@ class _Schur(_Part):
 
     def __init__(self, sl, A, E, B, C, M):
         super().__init__(sl, A, E, B, C)
-        import scipy.linalg as sla
-
         T, Z = sla.schur(M.astype(complex), output="complex")
         AiB = np.linalg.solve(A, B.transpose(1, 0, 2).reshape(self.k, -1)).reshape(self.k, 3, -1).transpose(1, 0, 2)
         self.T, self.Z = T, Z
@@ -301,8 +302,6 @@ class _Solve(_Part):
         return np.matmul(self.C, self.states(lam, mu, coef))
 
     def poles_mu(self):
-        import scipy.linalg as sla
-
         ev = sla.eigvals(self.A, self.E)
         return ev[np.isfinite(ev)]
 
@@ -412,17 +411,31 @@ class FrequencyModel:
             a += kb
         set_(self, "_parts", tuple(parts))
 
+    def spectral_decomposition(self) -> tuple[np.ndarray, np.ndarray]:
+        """(nu, W) with A^{-1} E = W diag(nu) W^{-1} for a one-block model: the evaluator's own decomposition when it
+        made one (no second eig), else numpy's. The poles are shift + 1 / nu (nu != 0); the columns of basis @ W are
+        the state-space vectors of the modes (Ritz vectors for an Arnoldi-Ritz model)."""
+        if len(self.blocks) != 1:
+            raise ValueError(f"a spectral decomposition needs one block, the model has {len(self.blocks)}")
+        part = self._parts[0]
+        if getattr(part, "W", None) is not None and getattr(part, "nu", None) is not None:
+            return np.asarray(part.nu), np.asarray(part.W)
+        return np.linalg.eig(np.linalg.solve(self.A, self.E))
+
     # --- sizes ---
     @property
     def n_states(self) -> int:
+        """Number of reduced states k."""
         return self.A.shape[0]
 
     @property
     def n_inputs(self) -> int:
+        """Number of inputs m (the columns of h)."""
         return self.B.shape[2]
 
     @property
     def n_outputs(self) -> int:
+        """Number of outputs p (the rows of y)."""
         return self.C.shape[0]
 
     @property
@@ -511,6 +524,7 @@ class FrequencyModel:
                               self.block_names, dict(self.info), self.evaluator)
 
     def with_evaluator(self, evaluator: str) -> "FrequencyModel":
+        """The same model with another evaluator ('auto', 'eig', 'schur' or 'solve')."""
         return FrequencyModel(self.A, self.E, self.B, self.C, self.D, self.shift, self.basis, self.blocks, self.kind,
                               self.input_names, self.output_names, self.block_names, dict(self.info), evaluator)
 
@@ -524,9 +538,6 @@ def model_bytes(model: FrequencyModel, metadata: dict | None = None) -> bytes:
     input_names, output_names, block_names, equations (FILE_EQUATIONS, the meaning of the arrays), format
     (FILE_FORMAT) and metadata (a JSON object: the case and the conventions, as the caller gives them). The
     full-order basis is not saved (n x k; the loaded model has none). No pickles: every entry is a plain array."""
-    import io
-    import json
-
     arrays = {"A": model.A, "E": model.E, "B": model.B, "C": model.C, "D": model.D,
               "shift": np.array(model.shift, complex), "blocks": np.array(model.blocks, int),
               "kind": np.array(model.kind), "input_names": np.array(model.input_names, dtype=str),
@@ -540,8 +551,6 @@ def model_bytes(model: FrequencyModel, metadata: dict | None = None) -> bytes:
 
 def load_model(file, evaluator: str = "auto") -> tuple[FrequencyModel, dict]:
     """(FrequencyModel, metadata) from a file written with ``model_bytes`` (a path or a binary file object)."""
-    import json
-
     with np.load(file, allow_pickle=False) as f:
         if "format" not in f.files or str(f["format"]) != FILE_FORMAT:
             raise ValueError(f"not an eigenfoil model file (expected format {FILE_FORMAT!r})")

@@ -1,20 +1,21 @@
-"""Reduced-order models of the airfoil's unsteady loads, built from the real linearised operators: one function for
-the command line, the flutter code and the viewer.
+"""Reduced-order models of the airfoil's unsteady loads: the one bridge from the full-order model
+(core.unsteady.LinearOperators) to the reductors of core.reductors, used by the command line, the flutter code, the
+recordings and the explorer.
 
     ops = linearise(steady, axis=0.25)
     rom = build(ops, "arnoldi", shift=0.5 + 0.5j, states=73)              # block Arnoldi-Ritz, (14)-(23)
     rom = build(ops, "eigen", region=circle(0, 0.5, 0.8), corrections=5)   # eigenmodes + static corrections, (10)-(13)
     rom.coefficients(omega)      # (F, 2, 2): [c_l, c_m] x [plunge, pitch], complex, per unit motion
     rom.response(omega)          # {motion: core.unsteady.FrequencyResponse}, as core.unsteady.frequency_response
-    rom.model                    # core.rom.FrequencyModel: the reduced matrices (descriptor(), aero_rows())
+    rom.model                    # core.reductors.FrequencyModel: the reduced matrices (descriptor(), aero_rows())
 
-Project conventions (../shared/spec/equations.md), fixed here once:
+Conventions (core.conventions, docs/conventions.md):
 
 * inputs, in this order: ``MOTIONS = ('plunge', 'pitch')`` -- plunge per unit h/c positive down, pitch per radian
   nose-up about ``ops.axis``; outputs ``('cl', 'cm')`` -- c_l positive up, c_m nose-up about ``ops.axis``;
-* right-hand sides b (3, N, 2) = (b0, b1, b2) of (7) per motion (coefficients of 1, j w, w^2);
-* loads y = T0 v + j w T1 v + d0 + j w d1: T = ops.T0, T1 = ops.T1 (the rate term through the state's mu phi block),
-  feedthrough (d0, d1, 0) each (2 outputs, 2 motions);
+* right-hand sides ``ops.inputs`` b (3, N, 2) = (b0, b1, b2) of (7) per motion (coefficients of 1, j w, w^2);
+* loads y = T0 v + j w T1 v + d0 + j w d1: ``ops.output_operators`` (T0, T1; T1 the rate term through the state's
+  mu phi block) and ``ops.feedthrough`` (d0, d1, 0), each (2 outputs, 2 motions);
 * w = omega_bar = omega c / V >= 0, time factor exp(+j w t); lam = j w is the Laplace variable of the pencil
   Q(lam) = A0 + lam A1 - lam^2 A2 (core.eigenmodes).
 
@@ -31,22 +32,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .eigenmodes import Box, Circle, Count, QuadraticPencil, Spectrum, box, circle, count, eigenmodes
-from .rom import FrequencyModel, arnoldi_rom, eigenmode_rom, error_factor
+from .conventions import MOTIONS, OUTPUTS, ROM_METHODS, rom_method
+from .eigenmodes import Box, Circle, Count, PencilFactor, Spectrum, box, circle, count, eigenmodes
+from .reductors import FrequencyModel, arnoldi_rom, eigenmode_rom, error_factor
 from .unsteady import FrequencyResponse, LinearOperators, check_frequencies, frequency_response
 
-__all__ = ["MOTIONS", "OUTPUTS", "METHODS", "AeroROM", "RomResponse", "ROMWarning", "KrylovWarning", "ValidityWarning", "rom_inputs", "pencil",
-           "spectrum", "arnoldi", "eigen", "build", "parse_region", "DEFAULT_SHIFT", "DEFAULT_STATES",
-           "DEFAULT_REGION", "DEFAULT_CORRECTIONS", "RESIDUAL_WARN", "ERROR_FLOOR", "RomCheck", "check", "check_points",
-           "relative_errors"]
+__all__ = ["MOTIONS", "OUTPUTS", "METHODS", "AeroROM", "RomResponse", "ROMWarning", "KrylovWarning",
+           "ValidityWarning", "spectrum", "arnoldi", "eigen", "build", "parse_region", "DEFAULT_SHIFT",
+           "DEFAULT_STATES", "DEFAULT_REGION", "DEFAULT_CORRECTIONS", "RESIDUAL_WARN", "ERROR_FLOOR", "RomCheck",
+           "check", "check_points", "relative_errors", "check_shift", "check_states"]
 
-MOTIONS = ("plunge", "pitch")
-OUTPUTS = ("cl", "cm")
-METHODS = ("eigen", "arnoldi")
+METHODS = ROM_METHODS
 DEFAULT_SHIFT = 0.5 + 0.5j  # Arnoldi-Ritz, as in the paper
 # 121, not the paper's 37-73: about the fixed shift 0.5 + 0.5j the flutter point of NACA 64A010 (alpha 1, Isogai A,
 # M 0.75 and 0.8) is within 0.035% of V-g of the direct response with 121 states, 0.14-0.64% with 73 and 2.1-3.5%
-# with 37 (benchmarks/flutter.py agreement); the shift tuned to the flutter point (core.case) brings 37 states
+# with 37 (benchmarks/flutter.py agreement); the shift tuned to the flutter point (core.flutter_case) brings 37 states
 # within 0.01%, but a fixed-shift model must cover the lightly damped far-field modes of transonic Mach numbers.
 DEFAULT_STATES = 121
 DEFAULT_REGION = circle(0.0, 0.5, 0.8)  # the paper's ROM1 (valid for 0 <= omega_bar <= 1)
@@ -70,18 +70,6 @@ class KrylovWarning(ROMWarning):
 
 class ValidityWarning(ROMWarning):
     """An eigenmode model evaluated where the neglected-mode factor (30) is not small (>= VALIDITY_FACTOR)."""
-
-
-def rom_inputs(ops: LinearOperators):
-    """(b, T, T1, d) of the loads of ``ops`` in the order MOTIONS: b (3, N, 2); T, T1 (2, N); d = (d0, d1, None)."""
-    b = np.stack([ops.b[m] for m in MOTIONS], -1)
-    d = (np.stack([ops.d[m][0] for m in MOTIONS], 1), np.stack([ops.d[m][1] for m in MOTIONS], 1), None)
-    return b, ops.T0, ops.T1, d
-
-
-def pencil(ops: LinearOperators) -> QuadraticPencil:
-    """The quadratic pencil Q(lam) = A0 + lam A1 - lam^2 A2 of (7), lam = j omega_bar."""
-    return QuadraticPencil(ops.A0, ops.A1, ops.A2)
 
 
 def parse_region(kind: str, values) -> Circle | Box | Count:
@@ -123,7 +111,7 @@ def spectrum(ops: LinearOperators, region, shift=None, left: bool = True, **kwar
     """Eigenvalues of the pencil of ``ops`` in ``region`` (Circle, Box, Count or an int), shift-invert Krylov about
     ``shift`` (default the region's centre), with right and (if ``left``) left eigenvectors. Warns (KrylovWarning)
     when the region is not complete or a residual exceeds RESIDUAL_WARN."""
-    spec = eigenmodes(pencil(ops), region=region, sigma=shift, left=left, **kwargs)
+    spec = eigenmodes(ops.pencil, region=region, sigma=shift, left=left, **kwargs)
     _warn_spectrum(spec, "eigenvalues")
     return spec
 
@@ -165,9 +153,11 @@ class RomCheck:
 
     @property
     def max_error(self) -> float:
+        """The largest relative error of c_l and c_m over the check frequencies."""
         return float(max(self.cl_error.max(), self.cm_error.max()))
 
     def to_json(self) -> dict:
+        """Frequencies, c_l and c_m errors, max_error, floor and seconds of the check, as a JSON-able dict."""
         return {"omega": self.omega.tolist(), "cl_error": self.cl_error.tolist(), "cm_error": self.cm_error.tolist(),
                 "max_error": self.max_error, "floor": self.floor, "seconds": self.seconds}
 
@@ -195,6 +185,7 @@ class RomResponse(FrequencyResponse):
     model: FrequencyModel | None = field(default=None, repr=False, compare=False)  # the model evaluated (not in JSON)
 
     def to_json(self) -> dict:
+        """FrequencyResponse.to_json plus build_seconds, states, shift [re, im] and (if checked) ``check``."""
         out = super().to_json()
         out.update(build_seconds=self.build_seconds, states=self.n_states,
                    shift=[float(self.shift.real), float(self.shift.imag)])
@@ -216,10 +207,12 @@ class AeroROM:
 
     @property
     def states(self) -> int:
+        """Number of reduced aerodynamic states k of the model."""
         return self.model.n_states
 
     @property
     def shift(self) -> complex:
+        """The model's complex shift s (its states use mu = lam - s, lam = j omega_bar)."""
         return self.model.shift
 
     def coefficients(self, omega) -> np.ndarray:
@@ -272,55 +265,59 @@ def check_states(states, minimum: int = 1, why: str = "") -> int:
     return k
 
 
-def arnoldi(ops: LinearOperators, states: int = DEFAULT_STATES, shift=DEFAULT_SHIFT, callback=None) -> AeroROM:
+def _reduced(ops: LinearOperators) -> dict:
+    """The full-order model's inputs and outputs in the reductors' keywords (the order of core.conventions)."""
+    T, T1 = ops.output_operators
+    return {"T": T, "T1": T1, "d": ops.feedthrough, "input_names": MOTIONS, "output_names": OUTPUTS}
+
+
+def arnoldi(ops: LinearOperators, states: int = DEFAULT_STATES, shift=DEFAULT_SHIFT, callback=None,
+            factor: PencilFactor | None = None) -> AeroROM:
     """Block Arnoldi-Ritz model (14)-(23) with ``states`` states about the complex ``shift``, from the six starting
-    vectors (b0, b1, b2 of plunge and pitch)."""
+    vectors (b0, b1, b2 of plunge and pitch). ``factor``: the LU of Q(shift) if the caller has one;
+    ``callback(done, k)`` after each block."""
     states = check_states(states)
     shift = check_shift(shift)
     t0 = time.perf_counter()
-    b, T, T1, d = rom_inputs(ops)
-    model = arnoldi_rom(pencil(ops), b, states, shift=shift, T=T, T1=T1, d=d, input_names=MOTIONS,
-                        output_names=OUTPUTS, callback=callback)
+    model = arnoldi_rom(ops.pencil, ops.inputs, states, shift=shift, factor=factor, callback=callback,
+                        **_reduced(ops))
     return AeroROM("arnoldi", model, ops.axis, time.perf_counter() - t0, None,
                    {"states": states, "shift": shift})
 
 
 def eigen(ops: LinearOperators, region=DEFAULT_REGION, shift=None, corrections: int = DEFAULT_CORRECTIONS,
-          spec: Spectrum | None = None, **eig_kwargs) -> AeroROM:
+          spec: Spectrum | None = None, modes=None, factor: PencilFactor | None = None, **eig_kwargs) -> AeroROM:
     """Eigenmode model (10)-(13), (28)-(30): every eigenmode in ``region`` (shift-invert Krylov about the region's
     centre; for a Count region about ``shift``) plus ``corrections`` static corrections about ``shift`` (default the
-    region's centre). ``spec``: a Spectrum (with left vectors)
-    of these operators to reuse instead of computing one."""
+    region's centre). ``spec``: a Spectrum (with left vectors) of these operators to reuse instead of computing one;
+    ``modes``: indices of the eigenmodes of the spectrum to keep (default all); ``factor``: the LU of Q(shift) if the
+    caller has one."""
     corrections = int(corrections)
     if corrections < 0:
         raise ValueError(f"corrections must be >= 0, got {corrections}")
     s = None if shift is None else check_shift(shift)
     t0 = time.perf_counter()
-    P = pencil(ops)
-    factor = None
+    P = ops.pencil
     if spec is None:
         # The Krylov iteration runs about the region's centre whatever the model's shift: the region is complete once
         # every eigenvalue within its bound max |z - sigma| has converged, and that bound is smallest about the
         # centre (ROM2, shift 0.75 + 1j outside its box: bound 2.15 about the shift, 1.36 about the box centre).
         sigma = s if (isinstance(region, Count) and s is not None) else region.default_sigma()
-        factor = P.factor(sigma)
+        if factor is None or factor.sigma != sigma:
+            factor = P.factor(sigma)
         if not isinstance(region, Count):
             eig_kwargs.setdefault("k0", max(24, P.n // K0_UNKNOWNS))
         spec = eigenmodes(P, region=region, sigma=sigma, factor=factor, left=True, **eig_kwargs)
         _warn_spectrum(spec, "eigenmode model")
     s_rom = spec.sigma if s is None else s
-    b, T, T1, d = rom_inputs(ops)
-    model = eigenmode_rom(P, b, spectrum=spec, shift=s_rom, n_corrections=corrections, T=T, T1=T1, d=d,
-                          factor=factor if factor is not None and factor.sigma == s_rom else None,
-                          input_names=MOTIONS, output_names=OUTPUTS)
+    model = eigenmode_rom(P, ops.inputs, spectrum=spec, shift=s_rom, n_corrections=corrections, modes=modes,
+                          factor=factor if factor is not None and factor.sigma == s_rom else None, **_reduced(ops))
+    n_modes = len(spec) if modes is None else len(modes)
     return AeroROM("eigen", model, ops.axis, time.perf_counter() - t0, spec,
-                   {"region": spec.region, "shift": s_rom, "corrections": corrections, "modes": len(spec)})
+                   {"region": spec.region, "shift": s_rom, "corrections": corrections, "modes": n_modes})
 
 
 def build(ops: LinearOperators, method: str, **options) -> AeroROM:
-    """``arnoldi(ops, **options)`` or ``eigen(ops, **options)`` by name (METHODS)."""
-    if method == "arnoldi":
-        return arnoldi(ops, **options)
-    if method == "eigen":
-        return eigen(ops, **options)
-    raise ValueError(f"unknown reduced-order model {method!r}: choose {' or '.join(METHODS)}")
+    """``arnoldi(ops, **options)`` or ``eigen(ops, **options)`` by name (METHODS, or an alias of
+    core.conventions.ROM_ALIASES)."""
+    return (arnoldi if rom_method(method) == "arnoldi" else eigen)(ops, **options)

@@ -23,24 +23,26 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .aeroelastic import (AeroelasticModel, FlutterPoint, RootLocus, aeroelastic_model, default_u_hi, rom_inputs,
-                          root_locus)
-from .aero_rom import DEFAULT_SHIFT, DEFAULT_STATES, check_shift, check_states  # one place for ROM defaults
+from . import airfoil_rom
+from .aeroelastic import AeroelasticModel, FlutterPoint, RootLocus, aeroelastic_model, root_locus, u_bar_grid
+from .airfoil_rom import DEFAULT_SHIFT, DEFAULT_STATES, check_shift, check_states  # one place for ROM defaults
+from .geometry import Airfoil, load_airfoil
+from .grid import make_ogrid, parse_grid
+from .steady import check_condition, solve_steady
 from .typical_section import PRESETS, TypicalSection
+from .unsteady import linearise
 
-__all__ = ["Case", "run_case", "flutter_rom", "resolve_section", "check_shift_or_auto", "default_u_bar", "STAGES",
-           "DEFAULT_SHIFT", "DEFAULT_STATES", "DEFAULT_U_POINTS"]
+__all__ = ["FlutterCase", "run_case", "flutter_rom", "resolve_section", "check_shift_or_auto", "default_u_bar",
+           "STAGES", "DEFAULT_SHIFT", "DEFAULT_STATES"]
 
 STAGES = ("grid", "steady", "linearise", "rom", "locus")
-DEFAULT_U_POINTS = 200
-DEFAULT_U_LO = 0.5
 AUTO_SHIFT_REAL = 0.1  # real part of the tuned shift (a small positive damping keeps the shifted pencil regular)
 AUTO_SHIFT_TOL = 0.02  # relative change of the flutter omega_bar that ends the tuning
 AUTO_SHIFT_PASSES = 4
 
 
 @dataclass(frozen=True, eq=False)
-class Case:
+class FlutterCase:
     """Everything one run_case computed. timings: seconds per stage (keys of STAGES) and 'total'."""
 
     airfoil: str
@@ -49,7 +51,7 @@ class Case:
     section: TypicalSection
     steady: object = field(repr=False)  # core.steady.SteadyFlow
     ops: object = field(repr=False)  # core.unsteady.LinearOperators (pitch about the elastic axis)
-    rom: object = field(repr=False)  # core.rom.FrequencyModel
+    rom: object = field(repr=False)  # core.reductors.FrequencyModel
     model: AeroelasticModel = field(repr=False)
     locus: RootLocus = field(repr=False)
     flutter: FlutterPoint | None
@@ -63,8 +65,8 @@ def check_shift_or_auto(shift):
 
 
 def default_u_bar(section: TypicalSection) -> np.ndarray:
-    """The reduced velocities of the root locus: DEFAULT_U_POINTS from DEFAULT_U_LO to 4 sqrt(mu)."""
-    return np.linspace(DEFAULT_U_LO, default_u_hi(section), DEFAULT_U_POINTS)
+    """The reduced velocities of the root locus over the default range (core.aeroelastic.u_bar_grid)."""
+    return u_bar_grid(section)
 
 
 def resolve_section(section) -> TypicalSection:
@@ -81,8 +83,6 @@ def resolve_section(section) -> TypicalSection:
 
 def _grid_shape(grid):
     if isinstance(grid, str):
-        from .grid import parse_grid
-
         return parse_grid(grid)
     ni, nj = grid
     return int(ni), int(nj)
@@ -90,23 +90,19 @@ def _grid_shape(grid):
 
 def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float = 10.0, section="isogai-a",
              states: int = DEFAULT_STATES, shift="auto", u_bar=None, progress=None,
-             structural_only: bool = False, steady_options: dict | None = None) -> Case:
+             structural_only: bool = False, steady_options: dict | None = None, grid_object=None) -> FlutterCase:
     """Run the aeroelastic chain for an airfoil (name, file or core.geometry.Airfoil) at Mach ``mach`` and ``alpha``
     degrees. section: preset name or TypicalSection; states: Arnoldi-Ritz model size; shift: its complex shift or
     "auto" (see the module docstring);
-    u_bar: reduced velocities of the root locus (default DEFAULT_U_POINTS points from 0.5 to 4 sqrt(mu)).
+    u_bar: reduced velocities of the root locus (default core.aeroelastic.u_bar_grid); grid_object: an OGrid of this
+    airfoil already built (then ``grid`` and ``radius`` are taken from it).
 
     Raises ValueError for bad input (before any heavy work) and core.steady.ConvergenceError when the steady flow
     does not converge."""
-    from .geometry import Airfoil, load_airfoil
-    from .grid import make_ogrid
-    from .steady import FlowCondition, solve_steady
-    from .unsteady import linearise
-
     sec = resolve_section(section)
     if sec.damping_h or sec.damping_alpha:
         raise ValueError("the root locus needs an undamped section (hysteretic damping: use the V-g method)")
-    FlowCondition(mach, alpha)  # checks M and alpha
+    check_condition(mach, alpha)
     ni, nj = _grid_shape(grid)
     states = check_states(states, 6, " (one Arnoldi block of plunge and pitch)")
     shift = check_shift_or_auto(shift)
@@ -129,14 +125,14 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
         return out
 
     foil = airfoil if isinstance(airfoil, Airfoil) else load_airfoil(str(airfoil))
-    g = stage("grid", lambda: make_ogrid(foil, ni, nj, radius))
+    g = stage("grid", lambda: grid_object if grid_object is not None else make_ogrid(foil, ni, nj, radius))
     flow = stage("steady", lambda: solve_steady(g, mach, alpha, **(steady_options or {})))
     axis = sec.elastic_axis
     ops = stage("linearise", lambda: linearise(flow, axis))
     rom, model, loc, shifts, t_rom = flutter_rom(ops, sec, states, shift, u, structural_only, report)
     timings.update(t_rom)
     timings["total"] = time.perf_counter() - t_all
-    return Case(getattr(foil, "name", str(airfoil)), float(mach), float(alpha), sec, flow, ops, rom, model, loc,
+    return FlutterCase(getattr(foil, "name", str(airfoil)), float(mach), float(alpha), sec, flow, ops, rom, model, loc,
                 loc.flutter, timings, shifts)
 
 
@@ -145,22 +141,17 @@ def flutter_rom(ops, section: TypicalSection, states: int, shift, u_bar, structu
     """Arnoldi-Ritz model of ``ops`` (pitch about the elastic axis), coupled section and root locus on ``u_bar``;
     ``shift`` a complex number or "auto" (tuned to the flutter point, module docstring). Returns
     (rom, model, locus, shifts, timings) with timings 'rom' and 'locus' (seconds, summed over the tuning passes)."""
-    from .rom import arnoldi_rom
-
     report = progress if progress is not None else (lambda stage, fraction: None)
     shift = check_shift_or_auto(shift)
     auto = isinstance(shift, str)
     shift = DEFAULT_SHIFT if auto else shift
-    b, d = rom_inputs(ops)
     axis = section.elastic_axis
     timings = {"rom": 0.0, "locus": 0.0}
 
     def build(sh):
         report("rom", 0.0)
         t0 = time.perf_counter()
-        rom = arnoldi_rom((ops.A0, ops.A1, ops.A2), b, states, shift=sh, T=ops.T0, T1=ops.T1, d=d,
-                          input_names=("plunge", "pitch"), output_names=("cl", "cm"),
-                          callback=lambda f, k: report("rom", f / k))
+        rom = airfoil_rom.arnoldi(ops, states, sh, callback=lambda f, k: report("rom", f / k)).model
         timings["rom"] += time.perf_counter() - t0
         report("rom", 1.0)
         report("locus", 0.0)

@@ -40,6 +40,7 @@ deflated. If every vector of a block deflates, the Krylov space is invariant and
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Callable, Sequence
 
@@ -187,3 +188,22 @@ def arnoldi_rom(pencil, b, k: int, *, shift=0j, T=None, d=None, T1=None, factor:
     info["ritz"] = ritz[np.argsort(np.abs(ritz - shift))]
     info["seconds"] = time.perf_counter() - t0
     return model
+
+
+def arnoldi_prefix(model: FrequencyModel, k: int) -> FrequencyModel:
+    """The k-state Arnoldi-Ritz model contained in a larger one at the same shift, at no solve: block Arnoldi builds
+    its basis block after block, the same steps whatever k, and H = V^H K V is the exact Galerkin matrix, so H_k,
+    beta_k and C_k are the leading blocks of the larger model's."""
+    if k >= model.n_states:
+        return model
+    t0 = time.perf_counter()
+    info = {"k_requested": int(k), "invariant": False, "prefix_of": model.n_states,
+            "lu_seconds": 0.0, "build_seconds": 0.0, "seconds": 0.0}
+    m = dataclasses.replace(model, A=np.eye(k), E=model.E[:k, :k], B=model.B[:, :k], C=model.C[:, :k],
+                            basis=model.basis[:, :k], blocks=(k,), kind="arnoldi", block_names=("arnoldi",),
+                            info=info)
+    ritz = m.poles()
+    ritz = ritz[np.abs(ritz - m.shift) < 1e14 * (1 + abs(m.shift))]
+    info["ritz"] = ritz[np.argsort(np.abs(ritz - m.shift))]
+    info["seconds"] = info["build_seconds"] = time.perf_counter() - t0
+    return m

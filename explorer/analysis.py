@@ -1,0 +1,352 @@
+"""The explorer's analysis of one case, without any GUI: the expensive part computed once (steady flow, the
+full-order model linearised about the pitch axis, the direct frequency response on a coarse grid for reference), the
+caches that make model changes cheap (the sparse LU at a shift, eigenmode spectra, the largest Arnoldi-Ritz model at
+a shift), and :class:`ModelView`: a reduced-order model (core.airfoil_rom) with everything the page shows about it,
+its response and error against the direct solution, its poles and mode shapes, V-g (31) and the coupled
+typical section (27) for the root locus.
+
+Flutter (core/aeroelastic.py): the aerodynamic model is linearised about the section's elastic axis (as
+core.flutter_case.run_case does), coupled to the typical section (aeroelastic_model), and its root locus (on
+LOCUS_POINTS reduced velocities, flutter bisected to 1e-4) gives the flutter readouts; V-g (31) with the same model's
+aerodynamics (vg_from_rom) is the cross-check. At a reduced velocity the eigenvalues of (27) are solved directly
+(AeroelasticModel.eigen) and matched to the selected tracked branch (:func:`branch_state`).
+
+Units and conventions (docs/conventions.md): omega_bar = omega c / V; eigenvalues lam in the same units (e^{lam t},
+t in c/V); c_l up, c_m nose-up about the pitch axis, transferred to the elastic axis for flutter; u_bar = V/(b
+omega_alpha).
+"""
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+from eigenfoil.core import aeroelastic as ae
+from eigenfoil.core import airfoil_rom
+from eigenfoil.core.conventions import MOTIONS, ROM_NAMES, rom_method
+from eigenfoil.core.eigenmodes import blas_threads, count, eigenmodes
+from eigenfoil.core.geometry import load_airfoil
+from eigenfoil.core.grid import make_ogrid
+from eigenfoil.core.reductors import arnoldi_prefix
+from eigenfoil.core.steady import solve_steady
+from eigenfoil.core.typical_section import PRESETS
+from eigenfoil.core.unsteady import frequency_response, linearise
+
+METHODS = {m: ROM_NAMES[m] for m in ("arnoldi", "eigen")}  # the model choices of the page, in its order
+OMEGA_MAX = 2.0  # frequency range of the response plots (the paper's ROMs are built for 0 <= omega_bar <= 2)
+N_DIRECT = 21  # direct solves for the reference response (one sparse LU each)
+N_MODEL = 161  # frequencies at which the model is drawn
+VG_RANGE = (0.02, 3.0)  # omega_bar range of the V-g sweep
+VG_POINTS = 240
+PREFETCH_STATES = 160  # largest Arnoldi-Ritz model built ahead in the background (the states slider's maximum)
+LOCUS_POINTS = 60  # reduced velocities of the explorer's root locus (run_case uses 200; the flutter point is bisected)
+VIEW_RADIUS = 2.2  # chords about mid-chord shown by the field meshes
+MODE_OFFSET = np.array([0.0, -5.0, 0.0])  # where the eigenmode surface sits in the scene (beside the Mach field)
+
+
+@dataclass(frozen=True)
+class CaseSpec:
+    """What defines a case: computing one costs seconds (steady solve, linearisation, direct reference)."""
+
+    airfoil: str = "naca64a010"
+    mach: float = 0.75
+    alpha: float = 1.0
+    grid: tuple[int, int] = (129, 51)
+    radius: float = 10.0
+    structure: str = "isogai-a"
+    axis: float | None = None  # pitch axis and moment reference of the aerodynamic model; None: the elastic axis
+
+    @property
+    def pitch_axis(self) -> float:
+        """Pitch axis and moment reference (chords): ``axis``, or the structure's elastic axis if None."""
+        return section_for(self.structure).elastic_axis if self.axis is None else float(self.axis)
+
+    def describe(self) -> str:
+        """One line: airfoil, Mach number, angle of attack (degrees) and grid size."""
+        return f"{self.airfoil} M = {self.mach:g}, alpha = {self.alpha:g} deg, {self.grid[0]}x{self.grid[1]}"
+
+
+@dataclass(frozen=True)
+class RomSpec:
+    """What defines a reduced-order model of a case: cheap to change (an LU per new shift, then milliseconds)."""
+
+    method: str = "arnoldi"
+    shift: complex = 0.5 + 0.5j
+    states: int = 40  # Arnoldi-Ritz
+    modes: int = 40  # eigenmode model: the modes nearest the shift
+    corrections: int = 3  # eigenmode model: static corrections Nc
+
+    def __post_init__(self):
+        object.__setattr__(self, "method", rom_method(self.method))  # one spelling (aliases: eigenmode)
+        for name in ("states", "modes", "corrections"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, np.integer)) or v < (0 if name == "corrections" else 1):
+                raise ValueError(f"{name} must be a {'non-negative' if name == 'corrections' else 'positive'} "
+                                 f"integer, got {v!r}")
+        if not (math.isfinite(self.shift.real) and math.isfinite(self.shift.imag)):
+            raise ValueError(f"the shift must be a finite complex number, got {self.shift!r}")
+
+
+def section_for(name: str):
+    """The typical-section preset of this name (ValueError naming the presets otherwise)."""
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise ValueError(f"unknown structure {name!r}: choose one of {', '.join(sorted(PRESETS))}") from None
+
+
+class Analysis:
+    """The expensive part of a case and the caches that make model changes cheap. Thread-safe for reading."""
+
+    def __init__(self, spec: CaseSpec, progress: Callable[[str, float], None] | None = None):
+        t0 = time.perf_counter()
+        report = progress or (lambda stage, fraction: None)
+        self.spec = spec
+        self.section = section_for(spec.structure)
+        self.timings: dict[str, float] = {}
+        with blas_threads(1):
+            report("steady flow", 0.0)
+            foil = load_airfoil(spec.airfoil)
+            grid = make_ogrid(foil, spec.grid[0], spec.grid[1], spec.radius)
+            m0 = min(0.6, spec.mach)
+
+            def newton(step):
+                frac = 0.5 if spec.mach <= 0.6 else (step.mach - m0) / max(spec.mach - m0, 1e-9)
+                report(f"steady flow: Newton step {step.iteration}, M = {step.mach:.3f}", 0.4 * min(frac, 1.0))
+
+            self.steady = solve_steady(grid, spec.mach, spec.alpha, callback=newton)
+            self.timings["steady"] = self.steady.seconds
+            report("linearising", 0.4)
+            self.axis = spec.pitch_axis
+            self.ops = linearise(self.steady, self.axis)
+            self.timings["linearise"] = self.ops.seconds
+            ops = self.ops
+            self.pencil = ops.pencil
+            self.omega_direct = np.linspace(0.0, OMEGA_MAX, N_DIRECT)
+            self.omega_model = np.linspace(0.0, OMEGA_MAX, N_MODEL)
+            t1 = time.perf_counter()
+            fr = frequency_response(ops, self.omega_direct,
+                                    progress=lambda k, n: report(f"direct response {k}/{n}", 0.5 + 0.45 * k / n))
+            self.timings["direct"] = time.perf_counter() - t1
+            # (F, outputs [c_l, c_m], inputs [plunge, pitch])
+            self.y_direct = np.stack([np.stack([fr[m].cl, fr[m].cm], axis=1) for m in MOTIONS], axis=2)
+        self._factors: dict[complex, Any] = {}
+        self._spectra: dict[complex, Any] = {}
+        self._arnoldi: dict[complex, Any] = {}  # shift -> the largest Arnoldi-Ritz model built there
+        self._lock = threading.Lock()
+        self.timings["total"] = time.perf_counter() - t0
+        report("ready", 1.0)
+
+    # -- caches -------------------------------------------------------------------------------------------------
+    def factor(self, shift: complex):
+        """The sparse LU of Q(shift), cached (the last few shifts)."""
+        shift = complex(shift)
+        with self._lock:
+            f = self._factors.get(shift)
+        if f is None:
+            with blas_threads(1):
+                f = self.pencil.factor(shift)
+            with self._lock:
+                self._factors[shift] = f
+                while len(self._factors) > 6:
+                    self._factors.pop(next(iter(self._factors)))
+        return f
+
+    def cached_spectrum(self, shift: complex, modes: int):
+        """The spectrum at this shift if one with at least ``modes`` eigenvalues is cached, else None."""
+        with self._lock:
+            sp = self._spectra.get(complex(shift))
+        return sp if sp is not None and sp.extra.get("requested_count", len(sp)) >= modes else None
+
+    def spectrum(self, shift: complex, modes: int):
+        """The ``modes`` eigenvalues nearest the shift with right and left vectors (cached per shift; seconds)."""
+        sp = self.cached_spectrum(shift, modes)
+        if sp is not None:
+            return sp
+        with blas_threads(1):
+            sp = eigenmodes(self.pencil, region=count(int(modes)), sigma=complex(shift),
+                            factor=self.factor(shift), left=True)
+        sp.extra["requested_count"] = int(modes)
+        with self._lock:
+            self._spectra[complex(shift)] = sp
+            while len(self._spectra) > 4:
+                self._spectra.pop(next(iter(self._spectra)))
+        return sp
+
+    # -- models -------------------------------------------------------------------------------------------------
+    def rom(self, rs: RomSpec, spectrum=None):
+        """The core.reductors FrequencyModel for these settings (eigenmode: pass the spectrum, else it is computed)."""
+        if rs.method == "arnoldi":
+            return self.arnoldi(rs.shift, rs.states)
+        with blas_threads(1):
+            sp = spectrum if spectrum is not None else self.spectrum(rs.shift, rs.modes)
+            keep = np.arange(min(rs.modes, len(sp)))
+            return airfoil_rom.eigen(self.ops, spec=sp, modes=keep, corrections=rs.corrections,
+                                     factor=self.factor(rs.shift)).model
+
+    def arnoldi(self, shift: complex, k: int):
+        """Arnoldi-Ritz model with k states at the shift (core.reductors.arnoldi_rom). A model of k states is the leading
+        part of any larger one at the same shift (block Arnoldi builds its basis block after block, the same steps
+        whatever k, and H = V^H K V is the exact Galerkin matrix, so H_k, beta_k and C_k are the leading blocks), so
+        once a larger model exists at this shift a smaller one costs no solve: :func:`arnoldi_prefix`."""
+        shift, k = complex(shift), int(k)
+        with self._lock:
+            big = self._arnoldi.get(shift)
+        if big is not None and (big.n_states >= k or big.info.get("invariant")):
+            return arnoldi_prefix(big, k)
+        with blas_threads(1):
+            model = airfoil_rom.arnoldi(self.ops, k, shift, factor=self.factor(shift)).model
+        with self._lock:
+            big = self._arnoldi.get(shift)
+            if big is None or model.n_states > big.n_states:
+                self._arnoldi[shift] = model
+                while len(self._arnoldi) > 4:
+                    self._arnoldi.pop(next(iter(self._arnoldi)))
+        return model
+
+    def has_arnoldi(self, shift: complex, k: int) -> bool:
+        """Whether a k-state Arnoldi-Ritz model at this shift costs no solve (a larger one is cached)."""
+        with self._lock:
+            big = self._arnoldi.get(complex(shift))
+        return big is not None and (big.n_states >= k or bool(big.info.get("invariant")))
+
+    def build(self, rs: RomSpec, spectrum=None) -> "ModelView":
+        """The reduced-order model of these settings and its ModelView (timed; the root locus not yet computed)."""
+        t0 = time.perf_counter()
+        model = self.rom(rs, spectrum)
+        t_rom = time.perf_counter() - t0
+        return ModelView.make(self, rs, model, t_rom)
+
+    # -- scene data ---------------------------------------------------------------------------------------------
+    @property
+    def grid(self):
+        """The O-grid of the case's steady flow."""
+        return self.steady.grid
+
+    def field_rings(self) -> int:
+        """Radial node rings shown by the field meshes (those within VIEW_RADIUS chords of mid-chord)."""
+        g = self.grid
+        r = np.hypot(g.x - 0.5, g.y).max(axis=0)
+        return int(max(2, np.searchsorted(r, VIEW_RADIUS) + 1))
+
+
+def u_bar_grid(section) -> np.ndarray:
+    """Reduced velocities of the explorer's root locus: LOCUS_POINTS from 0.5 to 4 sqrt(mu) (core.aeroelastic's
+    default search range; the flutter point is bisected to 1e-4 whatever the sampling)."""
+    return ae.u_bar_grid(section, points=LOCUS_POINTS)
+
+
+def vg_omegas() -> np.ndarray:
+    """The reduced frequencies of the explorer's V-g sweep."""
+    return np.geomspace(VG_RANGE[0], VG_RANGE[1], VG_POINTS)
+
+
+def branch_state(am, locus, u_bar: float, branch: int) -> dict:
+    """Branch ``branch`` of the root locus at reduced velocity u_bar: the eigenvalue lam_tau of (27) there
+    (AeroelasticModel.eigen, matched to the tracked branch interpolated at u_bar) and its eigenvector [h/c, alpha]."""
+    lam, X = am.eigen(float(u_bar), vectors=True)
+    ev = np.asarray(locus.eigenvalues)[:, branch]
+    u = np.asarray(locus.u_bar)
+    pred = np.interp(u_bar, u, ev.real) + 1j * np.interp(u_bar, u, ev.imag)
+    k = int(np.argmin(np.abs(lam - pred)))
+    return {"branch": int(branch), "u_bar": float(u_bar), "eigenvalue": complex(lam[k]),
+            "damping": float(lam[k].real), "frequency_ratio": float(lam[k].imag),
+            "mode": _normalise_motion(X[:, k]), "all": lam}
+
+
+def _normalise_motion(x) -> np.ndarray:
+    """[h/c, alpha] scaled so that alpha = 1 (or h/c = 1 for a motion that is mostly plunge)."""
+    x = np.asarray(x, complex)
+    ref = x[1] if abs(x[1]) >= 1e-3 * abs(x[0]) else x[0]
+    return x / ref if abs(ref) > 0 else x
+
+
+@dataclass
+class ModelView:
+    """A reduced-order model and everything the panel shows about it. Made in the callback (milliseconds) except the
+    root locus, which the background worker adds (:meth:`Explorer._compute_locus`)."""
+
+    spec: RomSpec
+    model: Any  # core.reductors.FrequencyModel
+    rom_seconds: float
+    y_model: np.ndarray  # (N_MODEL, 2, 2)
+    y_model_at_direct: np.ndarray  # (N_DIRECT, 2, 2)
+    error: np.ndarray  # (N_DIRECT,) max over outputs and inputs of |y_model - y_direct| / max |y_direct|
+    max_error: float
+    poles: np.ndarray  # eigenvalues of the model (Ritz values or the kept eigenmodes), sorted by |lam - s|
+    mode_fields: np.ndarray  # (ni, nj, n_modes) complex mode shapes on the grid, same order as poles (first few)
+    region_radius: float  # radius of the region drawn about the shift
+    region_label: str
+    vg: Any  # core.typical_section.VgResult: V-g (31) with the model's aerodynamics (core.aeroelastic.vg_from_rom)
+    aeroelastic: Any = None  # core.aeroelastic.AeroelasticModel, None if the coupling failed (see coupling_error)
+    coupling_error: str | None = None
+    locus: Any = None  # core.aeroelastic.RootLocus once computed
+    locus_seconds: float = math.nan
+    seconds: float = 0.0
+    n_states: int = 0
+
+    MAX_MODE_SHAPES = 24
+
+    @classmethod
+    def make(cls, an: Analysis, rs: RomSpec, model, rom_seconds: float) -> "ModelView":
+        """Responses, errors against the direct solves, poles, mode shapes, V-g and coupled model of ``model``."""
+        t0 = time.perf_counter()
+        y = model.outputs(an.omega_model)
+        yd_m = model.outputs(an.omega_direct)
+        scale = np.abs(an.y_direct).max(axis=0, keepdims=True)  # per output and input
+        err = (np.abs(yd_m - an.y_direct) / np.where(scale > 0, scale, 1.0)).max(axis=(1, 2))
+        s = model.shift
+        sysm = an.ops.system
+        if rs.method == "arnoldi":
+            nu, W = model.spectral_decomposition()
+            ok = np.abs(nu) > 1e-14 * max(1.0, np.abs(nu).max())
+            lam = s + 1.0 / nu[ok]
+            order = np.argsort(np.abs(lam - s))
+            k = min(cls.MAX_MODE_SHAPES, order.size)
+            poles = lam[order]
+            vecs = np.asarray(model.basis) @ W[:, ok][:, order[:k]]  # Ritz vectors (phi part)
+            R = float(max(abs(1j * w - s) for w in (0.0, OMEGA_MAX)))
+            label = "frequency range 0..2 seen from the shift"
+        else:
+            nm = int(model.info["n_modes"])
+            poles = np.asarray(model.info["eigenvalues"])
+            k = min(cls.MAX_MODE_SHAPES, nm)
+            vecs = np.asarray(model.basis)[:, :k]
+            R = float(np.abs(poles - s).max()) if poles.size else 0.0
+            label = f"the {nm} modes nearest the shift"
+        fields = np.stack([sysm.grid_field(vecs[:, i]) for i in range(k)], axis=-1) if k else \
+            np.zeros(an.grid.shape + (0,), complex)
+        vg = ae.vg_from_rom(model, an.section, vg_omegas(), an.axis)
+        am, err_msg = None, None
+        try:
+            am = ae.aeroelastic_model(model, an.section, an.axis)
+        except Exception as exc:  # e.g. a structure with hysteretic damping: V-g only
+            err_msg = f"{type(exc).__name__}: {exc}"
+        view = cls(rs, model, rom_seconds, y, yd_m, err, float(err.max()), poles, fields, R, label, vg, am, err_msg,
+                   n_states=model.n_states)
+        view.seconds = rom_seconds + time.perf_counter() - t0
+        return view
+
+    def flutter(self) -> dict:
+        """Flutter readouts: the root locus of (27) (None until computed) and the V-g cross-check (31)."""
+        nan = math.nan
+        out = {"locus_ready": self.locus is not None, "reduced_velocity": nan, "speed_index": nan,
+               "frequency_ratio": nan, "omega_bar": nan, "branch": None, "message": "root locus: computing"}
+        if self.aeroelastic is None:
+            out["message"] = f"no root locus ({self.coupling_error})"
+        elif self.locus is not None:
+            fp = self.locus.flutter
+            out["message"] = self.locus.message
+            if fp is not None:
+                out.update(reduced_velocity=float(fp.reduced_velocity), speed_index=float(fp.speed_index),
+                           frequency_ratio=float(fp.frequency_ratio), omega_bar=float(fp.omega_bar),
+                           branch=int(fp.branch))
+        v = self.vg
+        out.update(vg_reduced_velocity=float(v.reduced_velocity), vg_speed_index=float(v.speed_index),
+                   vg_frequency_ratio=float(v.frequency_ratio), vg_omega_bar=float(v.omega_bar))
+        return out
+

@@ -1,0 +1,59 @@
+"""The ``eigenfoil`` command line: one module per command, one module of what they share (:mod:`.common`).
+
+    eigenfoil steady | response | eigen | flutter | boundary | record [boundary] | view | explore  [--help]
+
+Each command module has ``add_parser(sub)`` and its ``cmd_*`` function(args, stdout, stderr) -> exit code, and imports
+only :mod:`.common`, the core and the explorer's own modules. Exit codes: 0 success; 2 bad input or usage (one line
+``eigenfoil: error: ...`` on stderr, nothing on stdout, nothing written); 3 Newton's method did not converge;
+130 interrupted. ``python -m eigenfoil.explorer`` runs the same command line.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Sequence, TextIO
+
+from . import boundary, eigen, explore, flutter, record, response, steady, view
+from .common import (EXIT_INTERRUPTED, EXIT_NO_CONVERGENCE, EXIT_OK, EXIT_USAGE, PROG, InputError, NoConvergence,
+                     Parser, one_line, parse_omega, version)
+
+__all__ = ["main", "build_parser", "parse_omega"]
+
+COMMANDS = (steady, response, eigen, flutter, boundary, record, view, explore)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of every command (its errors are one-line InputErrors)."""
+    parser = Parser(
+        prog=PROG,
+        description="Transonic full-potential aerodynamics of airfoils "
+        "(Florea, Hall & Dowell, J. Aircraft 37(3), 2000).",
+        epilog="Exit codes: 0 ok, 2 bad input, 3 no convergence.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {version()}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for command in COMMANDS:
+        command.add_parser(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None, stdout: TextIO | None = None, stderr: TextIO | None = None) -> int:
+    """Run the command line; returns the exit code (see the module docstring)."""
+    stdout = sys.stdout if stdout is None else stdout
+    stderr = sys.stderr if stderr is None else stderr
+    parser = build_parser()
+    try:
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # --help / --version
+            return exc.code if isinstance(exc.code, int) else EXIT_OK
+        return args.func(args, stdout, stderr)
+    except InputError as exc:
+        stderr.write(f"{PROG}: error: {one_line(exc)}\n")
+        return EXIT_USAGE
+    except NoConvergence as exc:
+        stderr.write(f"{PROG}: error: {one_line(exc)}\n")
+        return EXIT_NO_CONVERGENCE
+    except KeyboardInterrupt:
+        stderr.write(f"\n{PROG}: interrupted\n")
+        return EXIT_INTERRUPTED

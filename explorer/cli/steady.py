@@ -1,0 +1,63 @@
+"""``eigenfoil steady``: the steady transonic full-potential flow (equations (1)-(5) of the paper) and its loads.
+
+    eigenfoil steady --airfoil NAME|FILE --mach M --alpha DEG [--grid 129x51] [--radius 10] [--max-iter N] [--json]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from typing import TextIO
+
+from .common import EXIT_OK, add_case_arguments, flow_case, num, plain, progress_line, solve
+
+
+def add_parser(sub) -> None:
+    """Register ``steady`` on the subparsers ``sub``."""
+    st = sub.add_parser(
+        "steady",
+        help="steady transonic full-potential flow: c_l, c_d, c_m, shocks",
+        description="Solve the steady full-potential flow around an airfoil (Newton's method with continuation "
+        "in Mach number above M = 0.6) and print its loads. Lengths in chords; c_l positive up, c_m positive "
+        "nose-up about the quarter chord.",
+        epilog="Exit codes: 0 ok, 2 bad input, 3 Newton's method did not converge.",
+    )
+    add_case_arguments(st)
+    st.add_argument("--json", action="store_true",
+                    help="print one JSON object (the solution summary plus the airfoil name) on stdout")
+    st.set_defaults(func=cmd_steady)
+
+
+def format_steady(airfoil: str, s: dict) -> str:
+    ni, nj = s["grid"]
+    lines = [
+        f"airfoil   {airfoil}",
+        f"grid      {ni}x{nj} O-grid, outer radius {s['radius']:g} chords, {s['n_unknowns']} unknowns",
+        f"flow      M = {s['mach']:g}, alpha = {s['alpha']:g} deg",
+        f"c_l       {num(s['cl'], '.4f')} (surface pressure)   {num(s['cl_circulation'], '.4f')} "
+        "(circulation, 2 Gamma)",
+        f"c_d       {num(s['cd'], '.5f')} (pressure drag)",
+        f"c_m c/4   {num(s['cm'], '.4f')} (nose-up positive)",
+        f"max Mach  {s['max_mach']:.4f}",
+    ]
+    shocks = s["shocks"]
+    if not shocks:
+        lines.append("shocks    none")
+    for k, sh in enumerate(shocks):
+        lines.append(("shocks    " if k == 0 else "          ") + f"{sh['surface']:<5} x/c = {sh['x']:.3f}   "
+                     f"(M ahead {sh['mach_ahead']:.3f}, {sh['cells']} cells)")
+    lines.append(f"Newton    {s['iterations']} steps, residual {s['residual']:.2e}, {s['seconds']:.2f} s")
+    return "\n".join(lines)
+
+
+def cmd_steady(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
+    case = flow_case(args)
+    with progress_line(args, stderr) as progress:
+        flow = solve(case, progress)
+    summary = plain(flow.summary())
+    if args.json:
+        stdout.write(json.dumps({"airfoil": case.foil.name, **summary}, allow_nan=False) + "\n")
+    else:
+        stdout.write(format_steady(case.foil.name, summary) + "\n")
+    stdout.flush()
+    return EXIT_OK
+

@@ -1,0 +1,136 @@
+"""The explorer's plots as plotly figure JSON (viser only needs an object with ``to_json``): the eigenvalues and
+poles of the model, its frequency response against the direct solution, and the root locus."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+from eigenfoil.core.conventions import MOTIONS
+
+from .analysis import OMEGA_MAX, Analysis, ModelView
+
+OUTPUTS = ("c_l", "c_m")  # the labels of core.conventions.OUTPUTS on the page
+
+__all__ = ["Figure", "json_default", "eigenvalue_figure", "response_figure", "locus_figure"]
+
+
+class Figure(dict):
+    """A plotly figure as a plain dict ({'data': [...], 'layout': {...}}): what plotly.js renders, without the
+    validation cost of plotly.graph_objects (milliseconds per update instead of tens)."""
+
+    def to_json(self) -> str:
+        return json.dumps(self, default=json_default, allow_nan=False)
+
+
+def json_default(o):
+    if isinstance(o, np.ndarray):
+        return [None if (isinstance(v, float) and not math.isfinite(v)) else v for v in o.tolist()]
+    if isinstance(o, np.generic):
+        return o.item()
+    raise TypeError(type(o).__name__)
+
+
+def _clean(a) -> list:
+    return [None if not math.isfinite(v) else float(v) for v in np.asarray(a, float).ravel()]
+
+
+def _layout(title: str, xtitle: str, ytitle: str, **kw) -> dict:
+    lay = {"title": {"text": title, "font": {"size": 12}}, "margin": {"l": 48, "r": 8, "t": 28, "b": 36},
+           "xaxis": {"title": {"text": xtitle}}, "yaxis": {"title": {"text": ytitle}},
+           "legend": {"font": {"size": 9}, "orientation": "h", "y": -0.25}, "showlegend": True,
+           "paper_bgcolor": "white", "plot_bgcolor": "#f6f6f6", "font": {"size": 10}}
+    lay.update(kw)
+    return lay
+
+
+def eigenvalue_figure(view: ModelView) -> Figure:
+    s = view.model.shift
+    th = np.linspace(0, 2 * np.pi, 73)
+    R = view.region_radius
+    lam = view.poles
+    near = np.abs(lam - s) <= 4 * max(R, 0.5)  # Ritz values far from the shift are inaccurate and off the plot
+    data = [
+        {"type": "scatter", "mode": "markers", "name": "eigenvalues" if view.spec.method == "eigen"
+         else "Ritz values", "x": _clean(lam[near].real), "y": _clean(lam[near].imag),
+         "marker": {"size": 5, "color": "#1f77b4"}},
+        {"type": "scatter", "mode": "lines", "name": f"region: {view.region_label}",
+         "x": _clean(s.real + R * np.cos(th)), "y": _clean(s.imag + R * np.sin(th)),
+         "line": {"color": "#ff7f0e", "dash": "dot"}},
+        {"type": "scatter", "mode": "markers", "name": "shift", "x": [s.real], "y": [s.imag],
+         "marker": {"symbol": "x", "size": 9, "color": "#d62728"}},
+        {"type": "scatter", "mode": "lines", "name": "j omega_bar, 0..2", "x": [0, 0], "y": [0, OMEGA_MAX],
+         "line": {"color": "black", "width": 3}},
+    ]
+    return Figure(data=data, layout=_layout(f"Eigenvalues ({view.n_states} states)", "Re lambda", "Im lambda",
+                                            yaxis={"title": {"text": "Im lambda"}, "scaleanchor": "x"}))
+
+
+def response_figure(an: Analysis, view: ModelView, motion: str = "pitch") -> Figure:
+    """c_l and c_m of one motion: the model against the direct solves, and the model's error (right axis)."""
+    k = MOTIONS.index(motion)
+    data = []
+    colours = {"Re c_l": "#1f77b4", "Im c_l": "#aec7e8", "Re c_m": "#2ca02c", "Im c_m": "#98df8a"}
+    for o, out in enumerate(OUTPUTS):  # labels as the page writes them
+        for part, f in (("Re", np.real), ("Im", np.imag)):
+            name = f"{part} {out}"
+            data.append({"type": "scatter", "mode": "lines", "name": f"{name} model",
+                         "x": _clean(an.omega_model), "y": _clean(f(view.y_model[:, o, k])),
+                         "line": {"color": colours[name]}})
+            data.append({"type": "scatter", "mode": "markers", "name": f"{name} direct", "showlegend": False,
+                         "x": _clean(an.omega_direct), "y": _clean(f(an.y_direct[:, o, k])),
+                         "marker": {"size": 5, "color": colours[name], "line": {"color": "black", "width": 1}}})
+    data.append({"type": "scatter", "mode": "lines+markers", "name": "relative error (right axis)",
+                 "x": _clean(an.omega_direct), "y": _clean(np.maximum(view.error, 1e-16)), "yaxis": "y2",
+                 "line": {"color": "#d62728", "dash": "dash"}, "marker": {"size": 4}})
+    lay = _layout(f"Response to {motion} (pitch and c_m about x/c = {an.axis:g}): model lines, direct dots",
+                  "omega_bar = omega c / V", "coefficient per unit motion",
+                  yaxis2={"type": "log", "overlaying": "y", "side": "right", "showgrid": False,
+                          "title": {"text": "error"}})
+    lay["margin"]["r"] = 40
+    return Figure(data=data, layout=lay)
+
+
+def locus_figure(view: ModelView, u_bar: float, state: dict) -> Figure:
+    """Root locus of (27) (structural branches, structural units) with markers at the current u_bar, or the V-g
+    damping against u_bar when there is no root locus (yet)."""
+    lo = view.locus
+    data = []
+    if lo is not None:
+        ev = np.asarray(lo.eigenvalues)
+        for b in lo.structural_branches:
+            data.append({"type": "scatter", "mode": "lines", "name": f"branch {b}",
+                         "x": _clean(ev[:, b].real), "y": _clean(ev[:, b].imag)})
+        fp = lo.flutter
+        if fp is not None:
+            data.append({"type": "scatter", "mode": "markers", "name": f"flutter u_bar = {fp.reduced_velocity:.4g}",
+                         "x": [float(np.real(fp.eigenvalue))], "y": [float(np.imag(fp.eigenvalue))],
+                         "marker": {"size": 11, "symbol": "star", "color": "black"}})
+        if state.get("all") is not None:
+            lam = np.asarray(state["all"])
+            sel = (lam.imag >= -0.05) & (np.abs(lam) < 1.5 * max(1.0, float(np.abs(ev).max())))
+            data.append({"type": "scatter", "mode": "markers", "name": f"at u_bar = {u_bar:.3g}",
+                         "x": _clean(lam[sel].real), "y": _clean(lam[sel].imag),
+                         "marker": {"size": 6, "color": "#d62728"}})
+            e = state["eigenvalue"]
+            data.append({"type": "scatter", "mode": "markers", "name": f"branch {state['branch']}",
+                         "x": [e.real], "y": [e.imag],
+                         "marker": {"size": 13, "color": "#d62728", "symbol": "circle-open", "line": {"width": 2}}})
+        re_max = float(np.nanmax(np.abs(ev[:, lo.structural_branches].real))) if lo.structural_branches.size else 1.0
+        im_max = float(np.nanmax(np.abs(ev[:, lo.structural_branches].imag))) if lo.structural_branches.size else 1.0
+        return Figure(data=data, layout=_layout(
+            "Root locus (27), structural units", "Re lambda_tau (damping)", "Im lambda_tau = omega / omega_alpha",
+            xaxis={"title": {"text": "Re lambda_tau (damping)"}, "range": [-1.1 * re_max, 0.6 * re_max + 0.05]},
+            yaxis={"title": {"text": "Im lambda_tau = omega / omega_alpha"}, "range": [-0.05, 1.15 * im_max]}))
+    v = view.vg
+    for b in range(2):
+        data.append({"type": "scatter", "mode": "lines", "name": f"V-g branch {b}",
+                     "x": _clean(v.branch_u_bar[b]), "y": _clean(v.branch_g[b])})
+    data.append({"type": "scatter", "mode": "lines", "name": f"u_bar = {u_bar:.3g}", "x": [u_bar, u_bar],
+                 "y": [-1.0, 0.5], "line": {"color": "#d62728"}})
+    title = "V-g (31) on the model: " + ("root locus computing" if view.aeroelastic is not None else
+                                         "no root locus")
+    return Figure(data=data, layout=_layout(title, "u_bar = V / (b omega_alpha)", "damping g",
+                                            yaxis={"title": {"text": "damping g"}, "range": [-1.0, 0.5]}))
+

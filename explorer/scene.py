@@ -1,0 +1,190 @@
+"""What the browser explorer and the Rerun recordings draw alike: the colour scales (one Mach scale everywhere) and
+the meshes of the grid, the airfoil and the fields on it (trimesh, GLB for viser).
+
+Colours: the local Mach number is diverging at the sonic value, blue (M = 0) -> white (M = 1) -> red (M = hi, at
+least 1.2), so the supersonic region reads at a glance; signed fields (eigenmode shapes) are blue (negative) -> white
+-> red (positive); reduced velocity is a viridis-like ramp. Lengths in chords; the airfoil's leading edge at (0, 0).
+"""
+from __future__ import annotations
+
+import json
+import math
+import struct
+
+import numpy as np
+
+__all__ = ["mach_range", "mach_colours", "diverging_colours", "sequential_colours", "colormap", "srgb_to_linear",
+           "mach_gradient_css", "grid_triangles", "grid_vertices", "grid_mesh", "airfoil_mesh", "unlit_glb",
+           "grid_segments", "airfoil_pose"]
+
+# Colour scales (stated in the info panel and drawn as a colour bar)
+_BLUE, _WHITE, _RED = np.array([59, 76, 192.0]), np.array([242, 242, 242.0]), np.array([180, 4, 38.0])
+_VIRIDIS = np.array([[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]], float)
+
+
+
+def _ramp(t, anchors) -> np.ndarray:
+    """Piecewise-linear colour ramp through the anchors for t in [0, 1]: (..., 3) uint8."""
+    t = np.clip(np.nan_to_num(np.asarray(t, float), nan=0.0), 0.0, 1.0)
+    x = np.linspace(0.0, 1.0, len(anchors))
+    rgb = np.stack([np.interp(t, x, anchors[:, c]) for c in range(3)], axis=-1)
+    return np.round(rgb).astype(np.uint8)
+
+
+def mach_range(max_mach: float) -> tuple[float, float]:
+    """The colour range of the Mach field: 0 to max(1.2, max Mach rounded up to 0.1)."""
+    return 0.0, max(1.2, math.ceil(10.0 * float(max_mach) - 1e-9) / 10.0)
+
+
+def mach_colours(m, hi: float) -> np.ndarray:
+    """Diverging at the sonic value: blue (M = 0) -> white (M = 1) -> red (M = hi)."""
+    m = np.asarray(m, float)
+    lo_t = np.clip(m, 0.0, 1.0)
+    hi_t = np.clip((m - 1.0) / max(hi - 1.0, 1e-12), 0.0, 1.0)
+    sub = _BLUE + (_WHITE - _BLUE) * lo_t[..., None]
+    sup = _WHITE + (_RED - _WHITE) * hi_t[..., None]
+    return np.round(np.where((m <= 1.0)[..., None], sub, sup)).astype(np.uint8)
+
+
+def diverging_colours(v, scale: float) -> np.ndarray:
+    """Blue (-scale) -> white (0) -> red (+scale)."""
+    t = np.clip(np.asarray(v, float) / (scale if scale > 0 else 1.0), -1.0, 1.0)
+    neg = _WHITE + (_BLUE - _WHITE) * (-np.minimum(t, 0.0))[..., None]
+    pos = _WHITE + (_RED - _WHITE) * np.maximum(t, 0.0)[..., None]
+    return np.round(np.where((t < 0)[..., None], neg, pos)).astype(np.uint8)
+
+
+def sequential_colours(v, lo: float, hi: float) -> np.ndarray:
+    """Viridis-like ramp over [lo, hi] (used for reduced velocity)."""
+    return _ramp((np.asarray(v, float) - lo) / (hi - lo if hi > lo else 1.0), _VIRIDIS)
+
+
+def grid_triangles(grid) -> np.ndarray:
+    """The grid's quadrilaterals as triangles (2 ne, 3), node numbers of the (ni, nj) arrays raveled row-major."""
+    q = grid.elements
+    return np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]]).astype(np.uint32)
+
+
+def grid_vertices(grid) -> np.ndarray:
+    """The grid's nodes as 3-D vertices (ni nj, 3) at z = 0, raveled row-major."""
+    return np.stack([grid.x.ravel(), grid.y.ravel(), np.zeros(grid.x.size)], axis=1)
+
+
+
+def mach_gradient_css(hi: float, stops: int = 13) -> str:
+    """The Mach colour scale from 0 to ``hi`` as a CSS linear-gradient (the legend of the browser's Mach field)."""
+    cols = mach_colours(np.linspace(0.0, hi, stops), hi)
+    return "linear-gradient(to right, " + ", ".join(f"rgb({r},{g},{b})" for r, g, b in cols) + ")"
+
+
+_VIRIDIS_10 = np.array([(68, 1, 84), (72, 40, 120), (62, 74, 137), (49, 104, 142), (38, 130, 142), (31, 158, 137),
+                     (53, 183, 121), (109, 205, 89), (180, 222, 44), (253, 231, 37)], float) / 255
+
+
+_DIVERGING = np.array([(33, 102, 172), (103, 169, 207), (209, 229, 240), (247, 247, 247), (253, 219, 199),
+                       (239, 138, 98), (178, 24, 43)], float) / 255
+
+
+def colormap(t, table=_VIRIDIS_10) -> np.ndarray:
+    """sRGB colours in [0, 1] (..., 3) for t in [0, 1]."""
+    t = np.clip(np.nan_to_num(np.asarray(t, float)), 0.0, 1.0)
+    x = np.linspace(0.0, 1.0, len(table))
+    return np.stack([np.interp(t, x, table[:, c]) for c in range(3)], axis=-1)
+
+
+def srgb_to_linear(c):
+    """sRGB colour components in [0, 1] as linear ones (glTF vertex colours are linear)."""
+    c = np.asarray(c, float)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def grid_mesh(x, y, z, colours):
+    """A trimesh of the (ni, nj) grid patch: quads split into triangles, vertex colours (sRGB in [0, 1]);
+    process=False so the seam vertices of the O-grid keep their own colours."""
+    import trimesh
+
+    ni, nj = x.shape
+    v = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1)
+    idx = np.arange(ni * nj).reshape(ni, nj)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
+    faces = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    rgba = np.concatenate([colours.reshape(-1, 3), np.ones((ni * nj, 1))], axis=1)
+    return trimesh.Trimesh(vertices=v, faces=faces, vertex_colors=(rgba * 255).round().astype(np.uint8),
+                           process=False)
+
+
+def airfoil_mesh(grid, z=0.0):
+    """The airfoil as a flat filled outline: quads between upper node i and lower node ni-1-i of the wall ring."""
+    import trimesh
+
+    x, y = grid.x[:, 0], grid.y[:, 0]
+    ni = x.shape[0]
+    mid = (ni - 1) // 2
+    up = np.arange(0, mid + 1)
+    lo = ni - 1 - up
+    v = np.concatenate([np.stack([x[up], y[up], np.full(up.size, z)], 1),
+                        np.stack([x[lo], y[lo], np.full(up.size, z)], 1)])
+    m = up.size
+    i = np.arange(m - 1)
+    faces = np.concatenate([np.stack([i, i + 1, m + i + 1], 1), np.stack([i, m + i + 1, m + i], 1)])
+    col = np.tile(np.array([40, 40, 40, 255], np.uint8), (2 * m, 1))
+    return trimesh.Trimesh(vertices=v, faces=faces, vertex_colors=col, process=False)
+
+
+def unlit_glb(mesh) -> bytes:
+    """GLB of a trimesh with an unlit, double-sided material (three.js would light a material-less GLB as metal).
+
+    Vertex colours are sRGB; glTF vertex colours are linear, so they are linearised here."""
+    import trimesh
+
+    m = mesh.copy()
+    vc = np.asarray(m.visual.vertex_colors, float) / 255
+    vc[:, :3] = srgb_to_linear(vc[:, :3])
+    m.visual = trimesh.visual.ColorVisuals(m, vertex_colors=(vc * 255).round().astype(np.uint8))
+    glb = m.export(file_type="glb")
+    return _patch_glb_unlit(glb)
+
+
+def _patch_glb_unlit(glb: bytes) -> bytes:
+    """The GLB with one unlit (KHR_materials_unlit), double-sided material on every primitive."""
+    magic, version, _ = struct.unpack_from("<III", glb, 0)
+    jlen, jtype = struct.unpack_from("<II", glb, 12)
+    doc = json.loads(glb[20:20 + jlen].decode("utf-8"))
+    rest = glb[20 + jlen:]
+    doc.setdefault("extensionsUsed", [])
+    if "KHR_materials_unlit" not in doc["extensionsUsed"]:
+        doc["extensionsUsed"].append("KHR_materials_unlit")
+    doc["materials"] = [{"pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 0.0,
+                                                  "roughnessFactor": 1.0},
+                         "doubleSided": True, "extensions": {"KHR_materials_unlit": {}}}]
+    for mesh in doc.get("meshes", []):
+        for prim in mesh.get("primitives", []):
+            prim["material"] = 0
+    js = json.dumps(doc, separators=(",", ":")).encode("utf-8")
+    js += b" " * (-len(js) % 4)
+    body = struct.pack("<II", len(js), jtype) + js + rest
+    return struct.pack("<III", magic, version, 12 + len(body)) + body
+
+
+def grid_segments(grid) -> np.ndarray:
+    """Line segments (N, 2, 3) of every grid line (both families)."""
+    P = np.stack([grid.x, grid.y, np.zeros_like(grid.x)], axis=-1)
+    a = np.concatenate([P[:-1, :].reshape(-1, 3), P[:, :-1].reshape(-1, 3)])
+    b = np.concatenate([P[1:, :].reshape(-1, 3), P[:, 1:].reshape(-1, 3)])
+    return np.stack([a, b], axis=1).astype(np.float32)
+
+
+def _quat_z(angle: float) -> tuple[float, float, float, float]:
+    """The quaternion (w, x, y, z) of a rotation by ``angle`` about z."""
+    return (math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2))
+
+
+def airfoil_pose(h: float, alpha: float, axis: float):
+    """(wxyz, position) of the airfoil for a plunge h/c (positive down) and a pitch alpha (rad, nose-up) about
+    (axis, 0). Nose-up with the flow along +x is a clockwise rotation in the x-y plane: angle -alpha about z."""
+    th = -alpha
+    c, s = math.cos(th), math.sin(th)
+    px = axis - (c * axis)
+    py = -(s * axis)
+    return _quat_z(th), (px, py - h, 0.0)
+
