@@ -21,10 +21,12 @@ class Figure(dict):
     validation cost of plotly.graph_objects (milliseconds per update instead of tens)."""
 
     def to_json(self) -> str:
+        """The figure as a JSON string (arrays through json_default; NaN refused)."""
         return json.dumps(self, default=json_default, allow_nan=False)
 
 
 def json_default(o):
+    """``default`` of json.dumps: numpy arrays as lists (non-finite floats as null), numpy scalars as Python ones."""
     if isinstance(o, np.ndarray):
         return [None if (isinstance(v, float) and not math.isfinite(v)) else v for v in o.tolist()]
     if isinstance(o, np.generic):
@@ -46,6 +48,7 @@ def _layout(title: str, xtitle: str, ytitle: str, **kw) -> dict:
 
 
 def eigenvalue_figure(view: ModelView) -> Figure:
+    """The model's poles near the shift in the lam plane, with the shift, its region and j omega_bar, 0..2."""
     s = view.model.shift
     th = np.linspace(0, 2 * np.pi, 73)
     R = view.region_radius

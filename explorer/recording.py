@@ -236,6 +236,7 @@ class NewtonLogger:
         self.mach_seq = None
 
     def next_point(self, mach: float) -> None:
+        """Start the next point of a sweep at this Mach number: its steps continue the step count."""
         self.base = self.last
         self.mach_seq = sequence_of(mach)
 
@@ -548,6 +549,7 @@ def versions() -> dict:
 
 
 def info_markdown(title: str, parameters: dict, timings: dict, notes: list[str] = ()) -> str:
+    """A Markdown page: title, tables of the parameters, timings (s) and versions, and the notes if any."""
     lines = [f"# {title}", "", "## Case", "", "| parameter | value |", "|---|---|"]
     lines += [f"| {k} | {v} |" for k, v in parameters.items()]
     lines += ["", "## Timings (s)", "", "| stage | seconds |", "|---|---|"]
@@ -560,6 +562,7 @@ def info_markdown(title: str, parameters: dict, timings: dict, notes: list[str] 
 
 
 def log_info(rec, text: str, root: str = "case") -> None:
+    """Log the Markdown text as a static TextDocument at root/info."""
     import rerun as rr
 
     rec.log(f"{root}/info", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)

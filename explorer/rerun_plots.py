@@ -14,6 +14,7 @@ PLOT_BOUNDS = ([-0.34, PLOT_W + 0.78], [-PLOT_H - 0.2, 0.26])  # (x_range, y_ran
 
 
 def nice_ticks(lo: float, hi: float, n: int = 5) -> np.ndarray:
+    """About n round tick values (steps 1, 2, 2.5, 5 x 10^k) covering [lo, hi] (a default range if degenerate)."""
     if not (math.isfinite(lo) and math.isfinite(hi)):
         lo, hi = -1.0, 1.0
     if hi - lo <= 1e-12 * max(1.0, abs(lo), abs(hi)):

@@ -28,6 +28,7 @@ def add_parser(sub) -> None:
 
 
 def format_steady(airfoil: str, s: dict) -> str:
+    """The text report of ``eigenfoil steady`` from SteadyFlow.summary: grid, flow, loads, shocks, Newton steps."""
     ni, nj = s["grid"]
     lines = [
         f"airfoil   {airfoil}",
@@ -50,6 +51,7 @@ def format_steady(airfoil: str, s: dict) -> str:
 
 
 def cmd_steady(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
+    """Run ``eigenfoil steady``: solve the flow, print its loads as text or JSON on stdout; returns the exit code."""
     case = flow_case(args)
     with progress_line(args, stderr) as progress:
         flow = solve(case, progress)

@@ -26,6 +26,7 @@ def add_parser(sub) -> None:
 
 
 def cmd_view(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
+    """Run ``eigenfoil view``: serve the Rerun web viewer for the recording until Ctrl-C; returns the exit code."""
 
     try:
         path = check_rrd_file(args.file)
