@@ -205,15 +205,9 @@ class AeroROM:
     spectrum: Spectrum | None = field(default=None, repr=False)  # eigen: the modes used
     options: dict = field(default_factory=dict)
 
-    @property
-    def states(self) -> int:
-        """Number of reduced aerodynamic states k of the model."""
-        return self.model.n_states
-
-    @property
-    def shift(self) -> complex:
-        """The model's complex shift s (its states use mu = lam - s, lam = j omega_bar)."""
-        return self.model.shift
+    states = property(lambda self: self.model.n_states, doc="Number of reduced aerodynamic states k of the model.")
+    shift = property(lambda self: self.model.shift,
+                     doc="The model's complex shift s (its states use mu = lam - s, lam = j omega_bar).")
 
     def coefficients(self, omega) -> np.ndarray:
         """[c_l, c_m] x [plunge, pitch] at the reduced frequencies omega (F,): complex array (F, 2, 2)."""

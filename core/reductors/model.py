@@ -428,15 +428,8 @@ class FrequencyModel:
         """Number of reduced states k."""
         return self.A.shape[0]
 
-    @property
-    def n_inputs(self) -> int:
-        """Number of inputs m (the columns of h)."""
-        return self.B.shape[2]
-
-    @property
-    def n_outputs(self) -> int:
-        """Number of outputs p (the rows of y)."""
-        return self.C.shape[0]
+    n_inputs = property(lambda self: self.B.shape[2], doc="Number of inputs m (the columns of h).")
+    n_outputs = property(lambda self: self.C.shape[0], doc="Number of outputs p (the rows of y).")
 
     @property
     def methods(self) -> tuple[str, ...]:

@@ -13,7 +13,6 @@ or an unreachable scheduler (one line on stderr, within 10 s; nothing written).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
 from pathlib import Path
@@ -24,25 +23,25 @@ from eigenfoil.core.geometry import AirfoilError
 from eigenfoil.core.grid import GridError, make_ogrid, parse_grid
 from eigenfoil.core.steady import check_condition
 
-from .common import (EXIT_OK, MAX_RADIUS, InputError, add_rom_arguments, add_structure_arguments, airfoil, finite,
-                     isatty, one_line, plain, rom_options, typical_section)
+from .common import (InputError, MAX_RADIUS, add_rom_arguments, add_structure_arguments, airfoil, emit, finite,
+                     isatty, one_line, rom_options, typical_section)
 
 
 SCHEDULER_ENV = "EIGENFOIL_SCHEDULER"
 
 
 
+NAME = "boundary"
+HELP = "flutter boundary against Mach number, points in parallel (local processes or a Dask cluster)"
+DESCRIPTION = """Compute the flutter point (--method rom of 'eigenfoil flutter') at each Mach number, in parallel on
+local worker processes or on an existing Dask distributed cluster (--scheduler or EIGENFOIL_SCHEDULER), appending
+each CSV row as its point finishes; a rerun skips the finished points."""
+EPILOG = """Exit codes: 0 ok (rows may report no flutter or no convergence), 2 bad input or unreachable scheduler."""
+
+
 def add_parser(sub) -> None:
     """Register ``boundary`` on the subparsers ``sub``."""
-    bd = sub.add_parser(
-        "boundary",
-        help="flutter boundary against Mach number, points in parallel (local processes or a Dask cluster)",
-        description="Compute the flutter point (--method rom of 'eigenfoil flutter') at each Mach number, in "
-        "parallel on local worker processes or on an existing Dask distributed cluster (--scheduler or "
-        f"{SCHEDULER_ENV}), appending each CSV row as its point finishes; a rerun skips the finished points.",
-        epilog="Exit codes: 0 ok (rows may report no flutter or no convergence), 2 bad input or unreachable "
-        "scheduler.",
-    )
+    bd = sub.add_parser(NAME, help=HELP, description=DESCRIPTION, epilog=EPILOG)
     bd.add_argument("--airfoil", required=True, metavar="NAME|FILE",
                     help="naca0012 (any NACA 4-digit code), naca64a010, naca64a010-tr903, mbba3, or a coordinate file")
     bd.add_argument("--alpha", required=True, type=float, metavar="DEG", help="angle of attack, degrees")
@@ -117,14 +116,9 @@ def cmd_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
         if bar:
             bar.clear()
     d = dip(rows)
-    if args.json:
-        stdout.write(json.dumps(plain({"file": str(out), "rows": rows,
-                                            "dip": None if d is None else {"mach": d[0], "speed_index": d[1]}}),
-                                allow_nan=False) + "\n")
-    else:
-        stdout.write(format_boundary(rows, d, out) + "\n")
-    stdout.flush()
-    return EXIT_OK
+    return emit(args, stdout, {"file": str(out), "rows": rows,
+                               "dip": None if d is None else {"mach": d[0], "speed_index": d[1]}},
+                lambda r: format_boundary(rows, d, out))
 
 
 def _row_line(r) -> str:

@@ -13,6 +13,7 @@ time factor exp(+j omega t).
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import re
@@ -21,7 +22,7 @@ import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from importlib.metadata import PackageNotFoundError, version as distribution_version
-from typing import TextIO
+from typing import Callable, TextIO
 
 import numpy as np
 
@@ -31,15 +32,16 @@ from eigenfoil.core.geometry import AirfoilError, load_airfoil
 from eigenfoil.core.grid import GridError, make_ogrid, parse_grid
 from eigenfoil.core.steady import ConvergenceError, SteadyFlow, check_condition, solve_steady
 from eigenfoil.core.typical_section import PRESETS
-from eigenfoil.core.unsteady import Motion, check_frequencies
+from eigenfoil.core.unsteady import LinearOperators, Motion, check_frequencies, linearise
 
 __all__ = ["PROG", "EXIT_OK", "EXIT_USAGE", "EXIT_NO_CONVERGENCE", "EXIT_INTERRUPTED", "InputError", "NoConvergence",
-           "Parser", "atomic_write", "version", "add_case_arguments", "finite", "one_line", "FlowCase", "flow_case",
-           "check_motion", "parse_omega", "plain", "num", "Progress", "progress_line", "solve", "airfoil", "isatty",
-           "complex_pair", "numbers", "parse_shift", "parse_region", "add_region_arguments", "add_shift_argument",
-           "warnings_to", "add_structure_arguments", "add_rom_arguments", "typical_section", "rom_options", "no_convergence",
-           "structure_json", "sigterm_as_interrupt", "say", "format_linearised_case", "add_port_arguments", "DEFAULT_WEB_PORT",
-           "DEFAULT_GRPC_PORT"]
+           "Parser", "atomic_write", "version", "add_case_arguments", "finite", "one_line", "FlowCase",
+           "flow_case", "check_motion", "parse_omega", "plain", "num", "Progress", "progress_line",
+           "solve", "airfoil", "isatty", "complex_pair", "solve_and_linearise", "emit", "numbers",
+           "parse_shift", "parse_region", "add_region_arguments", "add_shift_argument", "warnings_to",
+           "add_structure_arguments", "add_rom_arguments", "typical_section", "rom_options",
+           "no_convergence", "structure_json", "sigterm_as_interrupt", "say", "format_linearised_case",
+           "add_port_arguments", "DEFAULT_WEB_PORT", "DEFAULT_GRPC_PORT"]
 
 PROG = "eigenfoil"
 
@@ -301,6 +303,25 @@ def solve(case: FlowCase, progress) -> SteadyFlow:
         return solve_steady(case.grid, case.mach, case.alpha, callback=progress, **options)
     except ConvergenceError as exc:
         raise no_convergence(case, exc) from None
+
+
+def solve_and_linearise(case: FlowCase, axis: float, progress) -> tuple[SteadyFlow, LinearOperators]:
+    """The steady flow of ``case`` (NoConvergence if Newton's method fails) and the full-order model linearised about
+    it, pitching about ``axis`` (chords from the leading edge), with the progress line kept up to date."""
+    flow = solve(case, progress)
+    if progress:
+        progress.show(f"linearising about the steady flow ({flow.n_unknowns} steady unknowns), pitch axis x/c = "
+                      f"{axis:g}")
+    return flow, linearise(flow, axis)
+
+
+def emit(args: argparse.Namespace, stdout: TextIO, result: dict, text: Callable[[dict], str]) -> int:
+    """Print a command's result: one JSON object with --json (non-finite numbers as null), else ``text(result)``;
+    returns EXIT_OK."""
+    result = plain(result)
+    stdout.write((json.dumps(result, allow_nan=False) if args.json else text(result)) + "\n")
+    stdout.flush()
+    return EXIT_OK
 
 
 def no_convergence(case: FlowCase, exc: ConvergenceError) -> NoConvergence:

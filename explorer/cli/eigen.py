@@ -17,30 +17,29 @@ the JSON says ``complete: false``.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 
 from eigenfoil.core import airfoil_rom
 from eigenfoil.core.eigenmodes import Box, Circle, blas_threads
-from eigenfoil.core.unsteady import linearise
 
-from .common import (EXIT_OK, add_case_arguments, add_region_arguments, add_shift_argument, flow_case,
-                     format_linearised_case, num, parse_region, parse_shift, plain, progress_line, solve, warnings_to)
+from .common import (add_case_arguments, add_region_arguments, add_shift_argument, emit, flow_case,
+                     format_linearised_case, num, parse_region, parse_shift, plain,
+                     progress_line, solve_and_linearise, warnings_to)
+
+
+NAME = "eigen"
+HELP = "eigenvalues of the linearised unsteady flow in a region of the complex plane"
+DESCRIPTION = """Solve the steady flow, linearise the unsteady full potential about it and compute the eigenvalues
+lambda of its quadratic pencil A0 + lambda A1 - lambda^2 A2 inside a region, with right and left eigenvectors, by
+shift-invert Krylov iteration (one sparse LU at the shift). lambda is a chord-based reduced complex frequency: a
+mode behaves like exp(lambda t), t in c/V; excitation at lambda = j omega_bar; stable modes have Re lambda < 0."""
+EPILOG = """Exit codes: 0 ok (a warning on stderr if the region is not complete), 2 bad input, 3 Newton's method did
+not converge (steady flow)."""
 
 
 def add_parser(sub) -> None:
     """Register ``eigenfoil eigen`` on the subparsers ``sub``."""
-    ep = sub.add_parser(
-        "eigen",
-        help="eigenvalues of the linearised unsteady flow in a region of the complex plane",
-        description="Solve the steady flow, linearise the unsteady full potential about it and compute the "
-        "eigenvalues lambda of its quadratic pencil A0 + lambda A1 - lambda^2 A2 inside a region, with right and "
-        "left eigenvectors, by shift-invert Krylov iteration (one sparse LU at the shift). lambda is a "
-        "chord-based reduced complex frequency: a mode behaves like exp(lambda t), t in c/V; excitation at "
-        "lambda = j omega_bar; stable modes have Re lambda < 0.",
-        epilog="Exit codes: 0 ok (a warning on stderr if the region is not complete), 2 bad input, 3 Newton's "
-        "method did not converge (steady flow).",
-    )
+    ep = sub.add_parser(NAME, help=HELP, description=DESCRIPTION, epilog=EPILOG)
     add_case_arguments(ep)
     add_shift_argument(ep, "default: the centre of the circle or box, 0 for --count")
     add_region_arguments(ep, required=True, with_count=True)
@@ -89,10 +88,7 @@ def cmd_eigen(args: argparse.Namespace, stdout, stderr) -> int:
     case = flow_case(args)
 
     with progress_line(args, stderr) as progress, blas_threads(1):
-        flow = solve(case, progress)
-        if progress:
-            progress.show(f"linearising about the steady flow ({flow.n_unknowns} steady unknowns)")
-        ops = linearise(flow, 0.25)
+        flow, ops = solve_and_linearise(case, 0.25, progress)
 
         def krylov(p):
             if progress:
@@ -113,10 +109,5 @@ def cmd_eigen(args: argparse.Namespace, stdout, stderr) -> int:
         "count_abs_lt_1": spec.count_abs_lt(1.0), "count_abs_lt_2": spec.count_abs_lt(2.0),
         "seconds": spec.seconds, "steady_seconds": flow.seconds, "linearise_seconds": ops.seconds,
     })
-    if args.json:
-        stdout.write(json.dumps(result, allow_nan=False) + "\n")
-    else:
-        stdout.write(format_eigen(result) + "\n")
-    stdout.flush()
-    return EXIT_OK
+    return emit(args, stdout, result, format_eigen)
 

@@ -26,17 +26,18 @@ from ..app import Explorer
 from .common import InputError, airfoil, one_line
 
 
+NAME = "explore"
+HELP = "serve the browser explorer of a case (viser): live ROM, root locus and flutter"
+DESCRIPTION = """Compute a case (steady flow, linearised operators about the elastic axis, direct reference
+response) and serve an interactive viewer: Mach field, eigenmodes, reduced-order model with live sliders for the
+method, shift, states and corrections, frequency response against the direct solution, root locus and flutter point
+of the typical section, the airfoil moving with the aeroelastic eigenvector."""
+EPILOG = "Exit codes: 0 ok (stopped with Ctrl-C), 2 bad input."
+
+
 def add_parser(sub) -> None:
     """Register ``explore`` on the subparsers ``sub``."""
-    p = sub.add_parser(
-        "explore",
-        help="serve the browser explorer of a case (viser): live ROM, root locus and flutter",
-        description="Compute a case (steady flow, linearised operators about the elastic axis, direct reference "
-        "response) and serve an interactive viewer: Mach field, eigenmodes, reduced-order model with live sliders "
-        "for the method, shift, states and corrections, frequency response against the direct solution, root "
-        "locus and flutter point of the typical section, the airfoil moving with the aeroelastic eigenvector.",
-        epilog="Exit codes: 0 ok (stopped with Ctrl-C), 2 bad input.",
-    )
+    p = sub.add_parser(NAME, help=HELP, description=DESCRIPTION, epilog=EPILOG)
     p.add_argument("--airfoil", default="naca64a010", metavar="NAME|FILE",
                    help="NACA 4-digit code, naca64a010 (default), naca64a010-tr903, mbba3, or a coordinate file")
     p.add_argument("--mach", type=float, default=0.75, metavar="M", help="free-stream Mach number (default 0.75)")

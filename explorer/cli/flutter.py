@@ -15,7 +15,6 @@ branches (vg).
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from typing import TextIO
 
@@ -27,24 +26,25 @@ from eigenfoil.core.flutter_case import run_case
 from eigenfoil.core.steady import ConvergenceError
 from eigenfoil.core.unsteady import linearise
 
-from .common import (EXIT_OK, InputError, add_case_arguments, add_rom_arguments, add_structure_arguments, flow_case,
-                     no_convergence, parse_omega, plain, progress_line, rom_options, solve, structure_json,
-                     typical_section)
+from .common import (InputError, add_case_arguments, add_rom_arguments, add_structure_arguments, emit, flow_case,
+                     no_convergence, parse_omega, progress_line, rom_options, solve,
+                     structure_json, typical_section)
+
+
+NAME = "flutter"
+HELP = "flutter point of a typical section (root locus of the Arnoldi-Ritz model, or V-g)"
+DESCRIPTION = """Solve the steady flow, linearise about the elastic axis, couple the aerodynamics to the typical
+section (24) and find the flutter point: the lowest reduced velocity u_bar = V/(b omega_alpha) at which an
+aeroelastic eigenvalue crosses into Re > 0 (--method rom, equations 25-27) or the structural damping g needed for
+neutral motion crosses zero (--method vg, equation 31, from the direct response). Structure: a preset (--structure),
+any parameter overridden by its option."""
+EPILOG = """Exit codes: 0 ok (also when there is no flutter below --u-max), 2 bad input, 3 Newton's method did not
+converge."""
 
 
 def add_parser(sub) -> None:
     """Register ``flutter`` on the subparsers ``sub``."""
-    fl = sub.add_parser(
-        "flutter",
-        help="flutter point of a typical section (root locus of the Arnoldi-Ritz model, or V-g)",
-        description="Solve the steady flow, linearise about the elastic axis, couple the aerodynamics to the "
-        "typical section (24) and find the flutter point: the lowest reduced velocity u_bar = V/(b omega_alpha) at "
-        "which an aeroelastic eigenvalue crosses into Re > 0 (--method rom, equations 25-27) or the structural "
-        "damping g needed for neutral motion crosses zero (--method vg, equation 31, from the direct response). "
-        "Structure: a preset (--structure), any parameter overridden by its option.",
-        epilog="Exit codes: 0 ok (also when there is no flutter below --u-max), 2 bad input, 3 Newton's method "
-        "did not converge.",
-    )
+    fl = sub.add_parser(NAME, help=HELP, description=DESCRIPTION, epilog=EPILOG)
     add_case_arguments(fl)
     add_structure_arguments(fl)
     fl.add_argument("--method", default="rom", choices=("rom", "vg"),
@@ -54,8 +54,7 @@ def add_parser(sub) -> None:
                     help="--method vg: reduced frequencies omega_bar, start:stop:count or a list (default 48 "
                     "log-spaced from 0.02 to 2)")
     fl.add_argument("--locus", action="store_true",
-                    help="also print/emit the root locus (u_bar and the eigenvalues of every branch) or the V-g "
-                    "branches")
+                    help="also print the root locus (the branches' eigenvalues against u_bar) or the V-g branches")
     fl.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     fl.set_defaults(func=cmd_flutter)
 
@@ -87,13 +86,7 @@ def cmd_flutter(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int
             result = _flutter_rom(case, section, states, shift, u_max, args.locus, progress)
         else:
             result = _flutter_vg(case, section, omega, args.locus, progress)
-    result = plain(result)
-    if args.json:
-        stdout.write(json.dumps(result, allow_nan=False) + "\n")
-    else:
-        stdout.write(format_flutter(result) + "\n")
-    stdout.flush()
-    return EXIT_OK
+    return emit(args, stdout, result, format_flutter)
 
 
 def _case_json(case, flow, section):

@@ -36,9 +36,9 @@ from eigenfoil.core.unsteady import frequency_response
 from .. import recording as R
 from ..blueprint import boundary_blueprint, bounds_of, case_blueprint
 from ..viewer import ViewerError, WebViewer
-from .common import (EXIT_OK, InputError, add_port_arguments, add_region_arguments, add_rom_arguments, add_structure_arguments,
-                     flow_case, no_convergence, one_line, parse_omega, parse_region, parse_shift, rom_options, say,
-                     sigterm_as_interrupt, typical_section)
+from .common import (EXIT_OK, InputError, add_port_arguments, add_region_arguments, add_rom_arguments,
+                     add_structure_arguments, flow_case, no_convergence, one_line, parse_omega, parse_region,
+                     parse_shift, rom_options, say, sigterm_as_interrupt, typical_section)
 
 
 DEFAULT_CIRCLE = (0.0, 0.5, 0.8)  # ROM1 of the paper: the eigenvalues within 0.8 of 0.5j
@@ -57,17 +57,18 @@ MAX_MODES = 64
 MAX_PHASES = 360
 
 
+NAME = "record"
+HELP = "record a case (flow, eigenmodes, responses, root locus) to a Rerun .rrd file"
+DESCRIPTION = """Run one aeroelastic case and record its results to a Rerun recording (.rrd): grid, local Mach
+number, surface Cp, Newton history, eigenvalues (with region and shift), eigenmode shapes, frequency responses
+(direct against the eigenmode and Arnoldi-Ritz models), root locus and flutter point, and a text panel with
+parameters, versions and timings. Open it with 'eigenfoil view FILE.rrd'."""
+EPILOG = "Exit codes: 0 ok, 2 bad input, 3 Newton's method did not converge."
+
+
 def add_parser(sub) -> None:
     """Register ``record`` and ``record boundary`` on the subparsers ``sub``."""
-    rec = sub.add_parser(
-        "record",
-        help="record a case (flow, eigenmodes, responses, root locus) to a Rerun .rrd file",
-        description="Run one aeroelastic case and record its results to a Rerun recording (.rrd): grid, local Mach "
-        "number, surface Cp, Newton history, eigenvalues (with region and shift), eigenmode shapes, frequency "
-        "responses (direct against the eigenmode and Arnoldi-Ritz models), root locus and flutter point, and a "
-        "text panel with parameters, versions and timings. Open it with 'eigenfoil view FILE.rrd'.",
-        epilog="Exit codes: 0 ok, 2 bad input, 3 Newton's method did not converge.",
-    )
+    rec = sub.add_parser(NAME, help=HELP, description=DESCRIPTION, epilog=EPILOG)
     _add_record_arguments(rec, required=False)
     rec.set_defaults(func=cmd_record)
     _add_boundary_parser(rec.add_subparsers(dest="record_kind", metavar="[boundary]", required=False))
@@ -99,7 +100,8 @@ def _add_record_arguments(p, required: bool, boundary: bool = False) -> None:
         p.add_argument("--corrections", type=int, default=5, metavar="NC",
                        help="static corrections of the eigenmode ROM (default 5)")
         p.add_argument("--omega", default=DEFAULT_OMEGA, metavar="SPEC",
-                       help=f"reduced frequencies of the responses, start:stop:count or a list (default {DEFAULT_OMEGA})")
+                       help="reduced frequencies of the responses, start:stop:count or a list (default "
+                       f"{DEFAULT_OMEGA})")
         p.add_argument("--modes", type=int, default=6, metavar="N",
                        help="eigenmodes recorded, nearest the shift first (default 6)")
         p.add_argument("--phases", type=int, default=16, metavar="P",

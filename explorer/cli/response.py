@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 from pathlib import Path
 from typing import TextIO
@@ -26,24 +25,26 @@ from eigenfoil.core import airfoil_rom
 from eigenfoil.core.conventions import ROM_ALIASES, rom_method
 from eigenfoil.core.eigenmodes import blas_threads
 from eigenfoil.core.reductors import model_bytes
-from eigenfoil.core.unsteady import frequency_response, linearise
+from eigenfoil.core.unsteady import frequency_response
 
-from .common import (EXIT_OK, MAX_CORRECTIONS, MAX_STATES, InputError, add_case_arguments, add_region_arguments,
-                     add_shift_argument, atomic_write, complex_pair, flow_case, format_linearised_case, check_motion, num,
-                     parse_omega, parse_region, parse_shift, plain, progress_line, solve, version, warnings_to)
+from .common import (InputError, MAX_CORRECTIONS, MAX_STATES, add_case_arguments, add_region_arguments,
+                     add_shift_argument, atomic_write, check_motion, complex_pair, emit,
+                     flow_case, format_linearised_case, num, parse_omega, parse_region,
+                     parse_shift, plain, progress_line, solve_and_linearise, version, warnings_to)
+
+
+NAME = "response"
+HELP = "unsteady frequency response c_l(omega), c_m(omega) to plunge or pitch"
+DESCRIPTION = """Solve the steady flow, linearise the unsteady full potential about it (equation 7 of the paper) and
+solve it at each reduced frequency omega_bar = omega c / V. Coefficients are complex amplitudes per unit motion
+(plunge h/c positive down, pitch per radian nose-up about --axis), time factor exp(+j omega t); c_l positive up, c_m
+positive nose-up about the pitch axis."""
+EPILOG = "Exit codes: 0 ok, 2 bad input, 3 Newton's method did not converge (steady flow)."
 
 
 def add_parser(sub) -> None:
     """Register ``response`` on the subparsers ``sub``."""
-    rs = sub.add_parser(
-        "response",
-        help="unsteady frequency response c_l(omega), c_m(omega) to plunge or pitch",
-        description="Solve the steady flow, linearise the unsteady full potential about it (equation 7 of the "
-        "paper) and solve it at each reduced frequency omega_bar = omega c / V. Coefficients are complex "
-        "amplitudes per unit motion (plunge h/c positive down, pitch per radian nose-up about --axis), time "
-        "factor exp(+j omega t); c_l positive up, c_m positive nose-up about the pitch axis.",
-        epilog="Exit codes: 0 ok, 2 bad input, 3 Newton's method did not converge (steady flow).",
-    )
+    rs = sub.add_parser(NAME, help=HELP, description=DESCRIPTION, epilog=EPILOG)
     add_case_arguments(rs)
     rs.add_argument("--motion", required=True, metavar="pitch|plunge",
                     help="pitch (per radian, nose-up about --axis) or plunge (per unit h/c, positive down)")
@@ -186,10 +187,7 @@ def cmd_response(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
     # Single-threaded BLAS: the work is sparse LUs and many small dense products, which threaded OpenBLAS makes no
     # faster on an idle machine and 10-100 times slower on a busy one (see core.eigenmodes.blas_threads).
     with progress_line(args, stderr) as progress, blas_threads(1):
-        flow = solve(case, progress)
-        if progress:
-            progress.show(f"linearising about the steady flow ({flow.n_unknowns} steady unknowns)")
-        ops = linearise(flow, axis)
+        flow, ops = solve_and_linearise(case, axis, progress)
         with warnings_to(stderr):
             response = solve_response(ops, omega, motion, progress.frequencies(omega) if progress else None,
                                       **options)
@@ -200,12 +198,7 @@ def cmd_response(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
     })
     if options.get("save_model") is not None:
         result["saved_model"] = str(save_model(options["save_model"], response, result, version()))
-    if args.json:
-        stdout.write(json.dumps(result, allow_nan=False) + "\n")
-    else:
-        stdout.write(format_response(result) + "\n")
-    stdout.flush()
-    return EXIT_OK
+    return emit(args, stdout, result, format_response)
 
 
 RESPONSE_COLUMNS = ("omega", "Re cl", "Im cl", "|cl|", "phase deg", "Re cm", "Im cm")

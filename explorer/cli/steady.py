@@ -5,22 +5,22 @@
 from __future__ import annotations
 
 import argparse
-import json
 from typing import TextIO
 
-from .common import EXIT_OK, add_case_arguments, flow_case, num, plain, progress_line, solve
+from .common import (add_case_arguments, emit, flow_case, num, plain, progress_line, solve)
+
+
+NAME = "steady"
+HELP = "steady transonic full-potential flow: c_l, c_d, c_m, shocks"
+DESCRIPTION = """Solve the steady full-potential flow around an airfoil (Newton's method with continuation in Mach
+number above M = 0.6) and print its loads. Lengths in chords; c_l positive up, c_m positive nose-up about the
+quarter chord."""
+EPILOG = "Exit codes: 0 ok, 2 bad input, 3 Newton's method did not converge."
 
 
 def add_parser(sub) -> None:
     """Register ``steady`` on the subparsers ``sub``."""
-    st = sub.add_parser(
-        "steady",
-        help="steady transonic full-potential flow: c_l, c_d, c_m, shocks",
-        description="Solve the steady full-potential flow around an airfoil (Newton's method with continuation "
-        "in Mach number above M = 0.6) and print its loads. Lengths in chords; c_l positive up, c_m positive "
-        "nose-up about the quarter chord.",
-        epilog="Exit codes: 0 ok, 2 bad input, 3 Newton's method did not converge.",
-    )
+    st = sub.add_parser(NAME, help=HELP, description=DESCRIPTION, epilog=EPILOG)
     add_case_arguments(st)
     st.add_argument("--json", action="store_true",
                     help="print one JSON object (the solution summary plus the airfoil name) on stdout")
@@ -56,10 +56,5 @@ def cmd_steady(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     with progress_line(args, stderr) as progress:
         flow = solve(case, progress)
     summary = plain(flow.summary())
-    if args.json:
-        stdout.write(json.dumps({"airfoil": case.foil.name, **summary}, allow_nan=False) + "\n")
-    else:
-        stdout.write(format_steady(case.foil.name, summary) + "\n")
-    stdout.flush()
-    return EXIT_OK
+    return emit(args, stdout, {"airfoil": case.foil.name, **summary}, lambda r: format_steady(case.foil.name, summary))
 

@@ -11,15 +11,16 @@ from .common import EXIT_OK, InputError, add_port_arguments, say, sigterm_as_int
 
 
 
+NAME = "view"
+HELP = "serve the Rerun web viewer for an .rrd file on 127.0.0.1"
+DESCRIPTION = """Serve the Rerun web viewer (the rerun CLI shipped with rerun-sdk, offline) for a recording,
+listening on 127.0.0.1 only, print its address and serve until Ctrl-C."""
+EPILOG = "Exit codes: 0 ok (stopped with Ctrl-C), 2 bad input."
+
+
 def add_parser(sub) -> None:
     """Register ``view`` on the subparsers ``sub``."""
-    vw = sub.add_parser(
-        "view",
-        help="serve the Rerun web viewer for an .rrd file on 127.0.0.1",
-        description="Serve the Rerun web viewer (the rerun CLI shipped with rerun-sdk, offline) for a recording, "
-        "listening on 127.0.0.1 only, print its address and serve until Ctrl-C.",
-        epilog="Exit codes: 0 ok (stopped with Ctrl-C), 2 bad input.",
-    )
+    vw = sub.add_parser(NAME, help=HELP, description=DESCRIPTION, epilog=EPILOG)
     vw.add_argument("file", metavar="FILE.rrd", help="a Rerun recording")
     add_port_arguments(vw)
     vw.set_defaults(func=cmd_view)
