@@ -16,9 +16,7 @@ Per-step timings are the median of 5 repetitions.
 from __future__ import annotations
 
 import statistics
-import sys
 import time
-from pathlib import Path
 
 
 from eigenfoil.core.geometry import load_airfoil

@@ -343,9 +343,8 @@ def test_bad_input_is_one_line_exit_2(no_heavy_work, argv, words):
 
 def test_cli_warns_when_the_region_is_not_complete(monkeypatch):
     """A Krylov run stopped early (here: a request cap of 8) is reported on stderr, and complete is false."""
-    import eigenfoil.core.eigenmodes
 
-    real = core.eigenmodes.eigenmodes
+    real = airfoil_rom.eigenmodes
 
     def capped(*args, **kwargs):
         return real(*args, **{**kwargs, "max_request": 8})

@@ -7,9 +7,7 @@ directions only (the block Arnoldi must deflate), and outputs T = weighted avera
 """
 from __future__ import annotations
 
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
