@@ -34,6 +34,7 @@ import numpy as np
 from .aeroelastic import default_u_hi, rom_error_near_flutter, u_bar_grid
 from .airfoil_rom import DEFAULT_STATES
 from .eigenmodes import blas_threads
+from .files import atomic_write
 from .flutter_case import check_shift_or_auto, resolve_section, run_case
 from .geometry import Airfoil, load_airfoil
 from .steady import ConvergenceError, check_condition
@@ -219,14 +220,11 @@ def _sort_file(path):
     """Rewrite the CSV sorted by Mach number (atomically: a crash leaves the old file)."""
     rows = read_rows(path)
     rows.sort(key=lambda r: float(r["mach"]))
-    tmp = Path(str(path) + ".tmp")
-    with open(tmp, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=COLUMNS, lineterminator="\n")
-        w.writeheader()
-        w.writerows(rows)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    text = io.StringIO()
+    w = csv.DictWriter(text, fieldnames=COLUMNS, lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    atomic_write(path, text.getvalue())
 
 
 # ----------------------------------------------------------------------------------------------------------------------

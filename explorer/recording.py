@@ -72,6 +72,7 @@ from pathlib import Path
 import numpy as np
 import scipy
 
+from eigenfoil.core.conventions import MOTIONS
 from eigenfoil.core.eigenmodes import Box, Circle
 from eigenfoil.core.files import atomic_write
 
@@ -91,8 +92,7 @@ TL_MACH = "mach_x1000"
 #: Sequence timelines of real parameters are the parameter times this scale, rounded.
 TIMELINE_SCALE = 1000
 
-MOTIONS = ("plunge", "pitch")
-OUTPUTS = ("cl_re", "cl_im", "cm_re", "cm_im")
+OUTPUTS = ("cl_re", "cl_im", "cm_re", "cm_im")  # the parts of core.conventions.OUTPUTS recorded per motion
 METHOD_COLOURS = {"direct": (20, 20, 20), "eigenmode": (31, 119, 180), "arnoldi": (230, 110, 20)}
 
 class RecordingError(Exception):
