@@ -1,24 +1,10 @@
 """The browser explorer (``eigenfoil explore``): a viser app over one case of the linearised unsteady flow.
 
-Layers (each usable without the one above it):
-
-* :class:`Analysis` -- one case, computed once (steady flow, linearised operators, the direct frequency response
-  on a coarse frequency grid for reference), plus caches of the sparse LU at a shift and of eigenmode spectra.
-  :meth:`Analysis.build` turns a :class:`RomSpec` (method, shift, states / modes, corrections) into a
-  :class:`ModelView`: the reduced-order model of core.reductors, its response on a fine grid, its error against the direct
-  solution, its poles and mode shapes, and the flutter analysis of the typical section with those aerodynamics.
-* :class:`Explorer` -- the viser server: scene (trimesh meshes), panel (sliders, plots, readouts), callbacks.
-
-Flutter (core/aeroelastic.py). The aerodynamic model is linearised about the section's elastic axis (as
-core.flutter_case.run_case does), coupled to the typical section (27) (aeroelastic_model), and its root locus
-(root_locus on LOCUS_POINTS reduced velocities, flutter bisected to 1e-4) gives the flutter readouts; V-g (31) with
-the same model's aerodynamics (vg_from_rom) is shown as the cross-check. At the current reduced velocity the
-eigenvalues of (27) are solved directly (AeroelasticModel.eigen) and matched to the selected tracked branch; its
-eigenvector [h/c, alpha] moves the airfoil (plunge and pitch about the elastic axis).
-
-Units and conventions: docs/equations.md. omega_bar = omega c / V; eigenvalues lam in the same units
-(e^{lam t}, t in c/V); c_l up, c_m nose-up about the pitch axis (quarter chord), transferred to the elastic axis for
-flutter; u_bar = V / (b omega_alpha).
+The analysis behind the page is explorer/analysis.py (no viser: :class:`Analysis` computes a case once and
+:class:`ModelView` holds a reduced-order model and everything shown about it); the plots are explorer/figures.py,
+the meshes and colours explorer/scene.py (the same Mach colour scale as the Rerun recordings), the background worker
+explorer/background.py. This module is the viser server: scene, panel (sliders, plots, readouts) and callbacks.
+Units and conventions: docs/conventions.md.
 
 Concurrency. viser runs callbacks on a thread pool (two at once during a drag). Model rebuilds run in the callback
 that asked for them, serialised by a lock, and the latest request wins (a request that finds a newer one queued
