@@ -1,0 +1,273 @@
+"""The one sparse LU of the project: nested-dissection ordering computed once per sparsity pattern, SuperLU with
+threshold pivoting that keeps it, and a stability check with a pivoting fallback.
+
+Every sparse system of eigenfoil (the steady Newton Jacobian, the frequency-domain matrix A0 + j w A1 + w^2 A2 of
+equation (7), the shifted pencil Q(sigma) of the eigensolver and the reduced-order models) lives on one O-grid, with
+a sparsity pattern that is the same for every Newton step, frequency and shift. The expensive, pattern-only part of a
+good LU, the fill-reducing ordering, is therefore computed once per pattern and cached here:
+
+* ordering: METIS nested dissection (``pymetis.nested_dissection``) of the graph of the symmetrised pattern
+  ``P + P^T``, applied as a symmetric permutation ``A = M[p][:, p]``; SuperLU then factorises A with its own column
+  ordering switched off (``permc_spec="NATURAL"``, ``SymmetricMode``) and a diagonal pivot threshold
+  DIAG_PIVOT_THRESH, so that it keeps the diagonal pivots of the ordering unless one is small against its column.
+  Without pymetis the ordering is SuperLU's COLAMD with default partial pivoting (logged once at INFO level).
+* check: every new factor solves one random probe ``M x = b`` (one back-substitution, a few per cent of the
+  factorisation); if the normwise backward error ``||M y - b|| / (||M|| ||y|| + ||b||)`` (infinity norms) is above
+  BACKWARD_ERROR_TOL, or the threshold factorisation meets an exactly zero pivot, M is factorised again with COLAMD
+  and full partial pivoting (SuperLU's defaults) and a :class:`PivotingWarning` is issued.
+
+Measured on 2 cores (single-threaded BLAS), NACA 64A010 at M 0.79, the matrix of (7) at omega_bar = 1: 129x51
+(N 6601) MMD_AT_PLUS_A 357 ms, this 84 ms; 257x101 (N 25901) 2125 ms against 386 ms. Threshold 0.1 against 1.0
+(SuperLU's default): 8 instead of 235 off-diagonal pivots, fill nnz(L+U)/nnz(M) 8.6 instead of 11.2, 30 % less time;
+``SymmetricMode`` made no measurable difference (same pivots and fill), and a geometric nested dissection of the
+O-grid (separators two grid lines wide, as the upwind stencil reaches two nodes) gave fill 9.3 (129x51) and 11.9
+(257x101) against METIS's 8.6 and 10.6.
+"""
+from __future__ import annotations
+
+import hashlib
+import logging
+import threading
+import time
+import warnings
+from collections import OrderedDict
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+__all__ = ["Ordering", "Factor", "PivotingWarning", "factorise", "ordering", "pattern_key",
+           "DIAG_PIVOT_THRESH", "BACKWARD_ERROR_TOL"]
+
+DIAG_PIVOT_THRESH = 0.1  # SuperLU keeps the diagonal pivot unless it is below 0.1 x the largest in its column
+BACKWARD_ERROR_TOL = 1e-8  # of the random probe; above it the matrix is factorised again with full pivoting
+FALLBACK_PERMC = "COLAMD"  # the pivoting LU: SuperLU's column ordering and default partial pivoting
+CACHE_SIZE = 16  # orderings kept (one per sparsity pattern)
+_PROBE_SEED = 20260518
+
+_log = logging.getLogger(__name__)
+
+
+class PivotingWarning(RuntimeWarning):
+    """The nested-dissection LU was unstable for a matrix and it was factorised again with full pivoting."""
+
+
+try:  # pragma: no cover - depends on the environment
+    import pymetis
+except ImportError:  # pragma: no cover
+    pymetis = None
+_no_metis_logged = False
+
+
+def pattern_key(M) -> tuple:
+    """A cheap key of the sparsity pattern of a CSC matrix: (shape, nnz, blake2b hash of indptr and indices)."""
+    h = hashlib.blake2b(digest_size=16)
+    h.update(np.ascontiguousarray(M.indptr, dtype=np.int64).tobytes())
+    h.update(np.ascontiguousarray(M.indices, dtype=np.int64).tobytes())
+    return (M.shape, int(M.nnz), h.hexdigest())
+
+
+def _csc(M) -> sp.csc_matrix:
+    M = M.tocsc() if sp.issparse(M) else sp.csc_matrix(M)
+    if not M.has_sorted_indices:
+        M = M.copy()
+        M.sort_indices()
+    return M
+
+
+@dataclass(frozen=True)
+class Ordering:
+    """A fill-reducing symmetric permutation of one sparsity pattern: row and column ``perm[k]`` of M is row and
+    column k of the permuted matrix ``M[perm][:, perm]``. ``method`` is "nested-dissection" (METIS) or "colamd"
+    (no pymetis: ``perm`` is None and SuperLU orders each matrix itself); ``seconds`` the time it took."""
+
+    n: int
+    perm: np.ndarray | None = field(repr=False)
+    method: str
+    key: tuple = field(repr=False)
+    seconds: float = 0.0
+
+    @classmethod
+    def compute(cls, *matrices) -> "Ordering":
+        """The ordering of the union of the sparsity patterns of the square matrices given (same size), uncached."""
+        t0 = time.perf_counter()
+        mats = [_csc(M) for M in matrices]
+        n = mats[0].shape[0]
+        if any(M.shape != (n, n) for M in mats):
+            raise ValueError(f"an ordering needs square matrices of one size, got {[M.shape for M in mats]}")
+        key = _union_key(mats)
+        if pymetis is None:
+            global _no_metis_logged
+            if not _no_metis_logged:
+                _log.info("pymetis is not installed: sparse LUs use SuperLU's COLAMD ordering (slower)")
+                _no_metis_logged = True
+            return cls(n, None, "colamd", key, time.perf_counter() - t0)
+        P = _structure(mats)
+        G = (P + P.T).tocsr()
+        G.setdiag(0)
+        G.eliminate_zeros()
+        G.sort_indices()
+        xadj = G.indptr.astype(np.int64)
+        adjncy = G.indices.astype(np.int64)
+        if hasattr(pymetis, "CSRAdjacency"):
+            perm, _ = pymetis.nested_dissection(pymetis.CSRAdjacency(xadj, adjncy))
+        else:  # pragma: no cover - pymetis before 2025
+            perm, _ = pymetis.nested_dissection(xadj=xadj, adjncy=adjncy)
+        perm = np.asarray(perm, dtype=np.int64)
+        if perm.size != n or np.unique(perm).size != n:  # pragma: no cover - a broken METIS build
+            raise RuntimeError("METIS returned no permutation of the unknowns")
+        return cls(n, perm, "nested-dissection", key, time.perf_counter() - t0)
+
+
+def _structure(mats) -> sp.csr_matrix:
+    """The union pattern of CSC matrices as a CSR matrix of ones (explicit zeros count as entries)."""
+    P = None
+    for M in mats:
+        S = sp.csc_matrix((np.ones(M.nnz), M.indices, M.indptr), shape=M.shape)
+        P = S if P is None else P + S
+    return P.tocsr()
+
+
+def _union_key(mats) -> tuple:
+    if len(mats) == 1:
+        return pattern_key(mats[0])
+    return tuple(pattern_key(M) for M in mats)
+
+
+_cache: "OrderedDict[tuple, Ordering]" = OrderedDict()
+_cache_lock = threading.Lock()
+
+
+def ordering(*matrices) -> Ordering:
+    """The (cached) :class:`Ordering` of the union of the sparsity patterns of one or more square matrices, e.g.
+    ``ordering(A0, A1, A2)`` for every frequency of (7). Computed once per pattern (the key is
+    :func:`pattern_key`); at most CACHE_SIZE patterns are kept."""
+    mats = [_csc(M) for M in matrices]
+    key = _union_key(mats)
+    with _cache_lock:
+        hit = _cache.get(key)
+        if hit is not None:
+            _cache.move_to_end(key)
+            return hit
+    order = Ordering.compute(*mats)
+    with _cache_lock:
+        _cache[key] = order
+        while len(_cache) > CACHE_SIZE:
+            _cache.popitem(last=False)
+    return order
+
+
+class Factor:
+    """The sparse LU of a square matrix M. ``solve(b, trans)`` solves M x = b ('N'), M^T x = b ('T') or M^H x = b
+    ('H') for a vector (n,) or a block (n, k); complex right-hand sides of a real M are solved by parts.
+
+    Attributes: ``method`` ("nested-dissection" or "colamd", and "+pivoting" for a fallback), ``ordering``,
+    ``backward_error`` of the probe, ``seconds`` (factorisation and probe, the ordering excluded), ``nnz``
+    (nnz of L + U).
+    """
+
+    def __init__(self, lu, perm, method: str, order: Ordering | None, shape, dtype, seconds: float):
+        self._lu = lu
+        self._perm = perm
+        self.method = method
+        self.ordering = order
+        self.shape = shape
+        self.dtype = np.dtype(dtype)
+        self.seconds = seconds
+        self.backward_error = np.nan
+
+    @property
+    def nnz(self) -> int:
+        """Entries of the factors L + U."""
+        return int(self._lu.L.nnz + self._lu.U.nnz)
+
+    def solve(self, b, trans: str = "N") -> np.ndarray:
+        """x with M x = b ('N'), M^T x = b ('T') or M^H x = b ('H'); b is (n,) or (n, k)."""
+        b = np.asarray(b)
+        if b.shape[0] != self.shape[0] or b.ndim > 2:
+            raise ValueError(f"right-hand side of shape {b.shape} for a {self.shape[0]} x {self.shape[1]} factor")
+        if self.dtype.kind != "c" and np.iscomplexobj(b):
+            if trans == "H":
+                trans = "T"
+            return self.solve(b.real, trans) + 1j * self.solve(b.imag, trans)
+        b = np.asarray(b, dtype=self.dtype)
+        p = self._perm
+        if p is None:
+            return self._lu.solve(b, trans=trans)
+        x = np.empty_like(b)
+        x[p] = self._lu.solve(np.ascontiguousarray(b[p]), trans=trans)
+        return x
+
+
+def _backward_error(M, normM: float, y, b) -> float:
+    r = M @ y - b
+    den = normM * np.max(np.abs(y)) + np.max(np.abs(b))
+    err = np.max(np.abs(r)) / den if den > 0 else np.max(np.abs(r))
+    return float(err) if np.isfinite(err) else np.inf
+
+
+def _pivoting(M, order, t0) -> Factor:
+    lu = spla.splu(M, permc_spec=FALLBACK_PERMC)
+    return Factor(lu, None, "colamd", order, M.shape, lu.L.dtype, time.perf_counter() - t0)
+
+
+def factorise(M, order: Ordering | None = None, check: bool = True) -> Factor:
+    """Sparse LU of a square real or complex matrix M (any scipy sparse format), with the cached nested-dissection
+    ordering of its pattern (or ``order``, an :class:`Ordering` of a pattern containing M's, e.g. of
+    ``ordering(A0, A1, A2)``). With ``check`` the factor solves a random probe and, if its backward error is above
+    BACKWARD_ERROR_TOL (or a pivot is exactly zero), M is factorised again with full partial pivoting and a
+    :class:`PivotingWarning` is issued. Raises RuntimeError if M is singular also for the pivoting LU."""
+    M = _csc(M)
+    n = M.shape[0]
+    if M.shape != (n, n):
+        raise ValueError(f"factorise needs a square matrix, got {M.shape}")
+    if M.dtype.kind not in "fc":
+        M = M.astype(float)
+    order = ordering(M) if order is None else order
+    if order.n != n:
+        raise ValueError(f"ordering of {order.n} unknowns for a matrix of {n}")
+    t0 = time.perf_counter()
+    if order.perm is None:
+        f = _pivoting(M, order, t0)
+        if check:
+            f.backward_error = _probe(M, f)
+        return f
+    p = order.perm
+    A = M[:, p]  # column permutation: cheap in CSC
+    A = A.tocsr()[p].tocsc()  # row permutation
+    reason = None
+    try:
+        lu = spla.splu(A, permc_spec="NATURAL", diag_pivot_thresh=DIAG_PIVOT_THRESH,
+                       options=dict(SymmetricMode=True))
+    except RuntimeError as exc:  # "Factor is exactly singular": a zero pivot the threshold kept
+        lu, reason = None, f"zero pivot ({exc})"
+    if lu is not None:
+        f = Factor(lu, p, order.method, order, M.shape, M.dtype, time.perf_counter() - t0)
+        if not check:
+            return f
+        f.backward_error = _probe(M, f)
+        f.seconds = time.perf_counter() - t0
+        if f.backward_error <= BACKWARD_ERROR_TOL:
+            return f
+        reason = f"backward error {f.backward_error:.1e} of a probe solve"
+    f = _pivoting(M, order, t0)  # raises RuntimeError if M is singular
+    warnings.warn(
+        f"sparse LU with the nested-dissection ordering and pivot threshold {DIAG_PIVOT_THRESH} was unstable for "
+        f"this {n} x {n} matrix ({reason}); factorised again with COLAMD and full partial pivoting (slower)",
+        PivotingWarning, stacklevel=2)
+    f.method = f"{order.method}+pivoting"
+    f.backward_error = _probe(M, f)
+    f.seconds = time.perf_counter() - t0
+    return f
+
+
+def _probe(M, f: Factor) -> float:
+    """Backward error of the solve of M y = M x for a fixed random x."""
+    rng = np.random.default_rng(_PROBE_SEED)
+    x = rng.standard_normal(M.shape[0])
+    if M.dtype.kind == "c":
+        x = x + 1j * rng.standard_normal(M.shape[0])
+    b = M @ x
+    normM = float(abs(M).sum(axis=1).max()) if M.nnz else 0.0
+    return _backward_error(M, normM, f.solve(b), b)
