@@ -52,7 +52,7 @@ Its eigenvectors are x_s = [mu x2 ; x2]; x2 is taken as the least-squares fit of
 (x_s2 + conj(mu) x_s1) / (1 + |mu|^2), so neither a small nor a large |mu| costs accuracy.
 
 Left vectors: the left eigenvectors of Q are the right eigenvectors of the transposed pencil
-Q(lam)^T = A0^T + lam A1^T - lam^2 A2^T, whose operator uses the SAME LU, transposed (``splu.solve(trans='T')``):
+Q(lam)^T = A0^T + lam A1^T - lam^2 A2^T, whose operator uses the SAME LU, transposed (``Factor.solve(trans='T')``, :mod:`core.sparse_lu`):
 
     w1 = v2,     Q(sigma)^T w2 = A2^T v1 - A1s^T v2.
 
@@ -94,6 +94,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import linear_sum_assignment
+
+from . import sparse_lu
 
 __all__ = [
     "QuadraticPencil", "PencilFactor", "Circle", "Box", "Count", "circle", "box", "count", "Region",
@@ -223,7 +225,8 @@ class QuadraticPencil:
         return a0 + r * a1 + r * r * a2
 
     def factor(self, sigma) -> "PencilFactor":
-        """One complex sparse LU of Q(sigma) (n x n), shared by eigensolvers and reductors at this shift."""
+        """One complex sparse LU of Q(sigma) (n x n, :func:`core.sparse_lu.factorise` with the cached ordering of the
+        union pattern of A0, A1, A2), shared by eigensolvers and reductors at this shift."""
         return PencilFactor(self, sigma)
 
     def state_matrices(self):
@@ -258,7 +261,7 @@ class PencilFactor:
         self.sigma = complex(sigma)
         Qs = pencil.Q(self.sigma).astype(complex).tocsc()
         try:
-            self.lu = spla.splu(Qs, permc_spec="COLAMD")
+            self.lu = sparse_lu.factorise(Qs, sparse_lu.ordering(pencil.A0, pencil.A1, pencil.A2))
         except RuntimeError as exc:  # "Factor is exactly singular"
             raise ValueError(f"Q(sigma) is singular at sigma = {self.sigma}: move the shift ({exc})") from None
         self.A1s = (pencil.A1 - 2 * self.sigma * pencil.A2).astype(complex).tocsr()

@@ -30,9 +30,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
-from . import elements
+from . import elements, sparse_lu
 from .conventions import GAMMA, MAX_LOCAL_MACH, NU0, NU1, T_MIN, temperature_ratio
 from .far_field import FarField, edge_residual, far_field
 from .grid import OGrid
@@ -128,6 +127,7 @@ class Discretisation:
     pos_ring_gam: np.ndarray = field(repr=False)  # (ni-1, 2): far-field edge rows, Gamma column
     pos_kutta: np.ndarray = field(repr=False)  # (2, 4) and then (Gamma, Gamma) at pos_kutta_gg
     pos_kutta_gg: int = 0
+    cache: dict = field(default_factory=dict, repr=False, compare=False)  # per-grid results (the LU ordering)
 
     @property
     def n_unknowns(self) -> int:
@@ -398,11 +398,35 @@ def initial_guess(disc: Discretisation, flow: FlowCondition) -> np.ndarray:
     return U
 
 
-def factorise(J: sp.csr_matrix):
-    """Sparse LU of a Jacobian (structural zeros of the fixed pattern dropped first)."""
-    J = J.copy()
+def jacobian_ordering(disc: Discretisation) -> sparse_lu.Ordering:
+    """The LU ordering of the Jacobians of a grid (computed once per grid, kept in ``disc.cache``): nested dissection
+    of the Jacobian pattern with the upstream elements of a uniform stream along x. A Jacobian's own pattern differs
+    from it only where the upwind direction differs (stagnation regions, shocks); any ordering is exact, this one
+    keeps the work of the LU low (NACA 0012, converged Jacobians, 129x51, Mflop of the LU: M 0.8, alpha 0: 53, against
+    51 with the ordering of the Jacobian's own pattern, 64 with that of the full candidate pattern and 76 with
+    MMD_AT_PLUS_A; M 0.75, alpha 2: 58, own pattern 47, MMD_AT_PLUS_A 81)."""
+    order = disc.cache.get("ordering")
+    if order is None:
+        up_k = upstream_candidate(disc, np.tile([1.0, 0.0], (disc.ne, 1)))
+        keep = np.zeros(disc.nnz + 1, bool)
+        for pos in (disc.pos_own, disc.pos_nbr[np.arange(disc.ne), up_k], disc.pos_gam, disc.pos_ring,
+                    disc.pos_ring_gam, disc.pos_kutta, disc.pos_kutta_gg):
+            keep[np.ravel(pos)] = True
+        keep = keep[:-1]
+        rows = np.repeat(np.arange(disc.n + 1), np.diff(disc.indptr))[keep]
+        P = sp.csr_matrix((np.ones(rows.size), (rows, disc.indices[keep])), shape=(disc.n + 1, disc.n + 1))
+        order = sparse_lu.ordering(P)
+        disc.cache["ordering"] = order
+    return order
+
+
+def factorise(J: sp.csr_matrix, order: sparse_lu.Ordering | None = None) -> sparse_lu.Factor:
+    """Sparse LU of a Jacobian (:func:`core.sparse_lu.factorise`), the structural zeros of the fixed pattern dropped
+    first (the candidate upstream elements that are not upstream). ``order``: the ordering to use (the solver passes
+    :func:`jacobian_ordering`); default the cached nested dissection of J's pattern with the zeros dropped."""
+    J = J.tocsc(copy=True)
     J.eliminate_zeros()
-    return spla.splu(J.tocsc(), permc_spec="MMD_AT_PLUS_A")
+    return sparse_lu.factorise(J, order)
 
 
 def newton(disc, U, flow, tol, max_iter, history, callback=None, max_halvings=10, stall=12):
@@ -419,7 +443,7 @@ def newton(disc, U, flow, tol, max_iter, history, callback=None, max_halvings=10
         if res <= tol:
             return U, True, res
         try:
-            dU = factorise(jacobian(disc, U, flow, state=st)).solve(-R)
+            dU = factorise(jacobian(disc, U, flow, state=st), jacobian_ordering(disc)).solve(-R)
         except RuntimeError:  # singular Jacobian
             return U, False, res
         norm0 = np.linalg.norm(disc.row_scale * R)
@@ -452,7 +476,7 @@ def mach_tangent(disc: Discretisation, U: np.ndarray, flow: FlowCondition, h: fl
     fm = FlowCondition(flow.mach - h, flow.alpha_deg, flow.nu0, flow.nu1)
     st = element_state(disc, U, flow)
     dR = (residual(disc, U, fp, up_k=st.up_k) - residual(disc, U, fm, up_k=st.up_k)) / (2 * h)
-    return factorise(jacobian(disc, U, flow, state=st)).solve(-dR)
+    return factorise(jacobian(disc, U, flow, state=st), jacobian_ordering(disc)).solve(-dR)
 
 
 def _unphysical_mach(disc, U, flow) -> float | None:

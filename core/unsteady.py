@@ -47,9 +47,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
-from . import elements
+from . import elements, sparse_lu
 from .far_field import FarField, WakeSheet, edge_residual, far_field, wake_sheet
 from .grid import blending
 from .steady import SteadyFlow, switch
@@ -311,6 +310,11 @@ class LinearOperators:
     def matrix(self, omega: float) -> sp.csc_matrix:
         return (self.A0 + (1j * omega) * self.A1 + omega**2 * self.A2).tocsc()
 
+    def ordering(self) -> sparse_lu.Ordering:
+        """The LU ordering of (7) at every frequency: nested dissection of the union pattern of A0, A1, A2 (cached
+        in core.sparse_lu, computed once per pattern)."""
+        return sparse_lu.ordering(self.A0, self.A1, self.A2)
+
     def rhs(self, motion: str, omega: float) -> np.ndarray:
         b0, b1, b2 = self.b[motion]
         return b0 + 1j * omega * b1 + omega**2 * b2
@@ -539,8 +543,9 @@ def frequency_response(ops: LinearOperators, omega, motions=MOTIONS, keep_states
     t0 = time.perf_counter()
     out = {m: np.zeros((w.size, 2), complex) for m in motions}
     states = {m: np.zeros((w.size, ops.size), complex) for m in motions} if keep_states else None
+    order = ops.ordering()
     for k, om in enumerate(w):
-        lu = spla.splu(ops.matrix(om), permc_spec="MMD_AT_PLUS_A")
+        lu = sparse_lu.factorise(ops.matrix(om), order)
         for m in motions:
             v = lu.solve(ops.rhs(m, om))
             out[m][k] = ops.loads(m, om, v)
@@ -573,7 +578,7 @@ class UnsteadySolution:
 def unsteady_solution(ops: LinearOperators, motion: str, omega: float) -> UnsteadySolution:
     Motion(motion)
     om = float(check_frequencies(omega)[0])
-    v = spla.splu(ops.matrix(om), permc_spec="MMD_AT_PLUS_A").solve(ops.rhs(motion, om))
+    v = sparse_lu.factorise(ops.matrix(om), ops.ordering()).solve(ops.rhs(motion, om))
     sys = ops.system
     g = sys.disc.grid
     X = (g.x.astype(complex), g.y.astype(complex))
