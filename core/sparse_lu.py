@@ -11,10 +11,10 @@ good LU, the fill-reducing ordering, is therefore computed once per pattern and 
   ordering switched off (``permc_spec="NATURAL"``, ``SymmetricMode``) and a diagonal pivot threshold
   DIAG_PIVOT_THRESH, so that it keeps the diagonal pivots of the ordering unless one is small against its column.
   Without pymetis the ordering is SuperLU's COLAMD with default partial pivoting (logged once at INFO level).
-* check: every new factor solves one random probe ``M x = b`` (one back-substitution, a few per cent of the
-  factorisation); if the normwise backward error ``||M y - b|| / (||M|| ||y|| + ||b||)`` (infinity norms) is above
-  BACKWARD_ERROR_TOL, or the threshold factorisation meets an exactly zero pivot, M is factorised again with COLAMD
-  and full partial pivoting (SuperLU's defaults) and a :class:`PivotingWarning` is issued.
+* check: the first solve with every new factor is checked (one product with M); if its normwise backward error
+  ``||M x - b|| / (||M|| ||x|| + ||b||)`` (infinity norms) is above BACKWARD_ERROR_TOL, or the threshold
+  factorisation meets an exactly zero pivot, M is factorised again with COLAMD and partial pivoting (SuperLU's
+  defaults), the solve repeated, and a :class:`PivotingWarning` is issued.
 
 Measured on 2 cores (single-threaded BLAS), NACA 64A010 at M 0.79, the matrix of (7) at omega_bar = 1: 129x51
 (N 6601) MMD_AT_PLUS_A 357 ms, this 84 ms; 257x101 (N 25901) 2125 ms against 386 ms. Threshold 0.1 against 1.0
@@ -41,10 +41,9 @@ __all__ = ["Ordering", "Factor", "PivotingWarning", "factorise", "ordering", "pa
            "DIAG_PIVOT_THRESH", "BACKWARD_ERROR_TOL"]
 
 DIAG_PIVOT_THRESH = 0.1  # SuperLU keeps the diagonal pivot unless it is below 0.1 x the largest in its column
-BACKWARD_ERROR_TOL = 1e-8  # of the random probe; above it the matrix is factorised again with full pivoting
+BACKWARD_ERROR_TOL = 1e-8  # of the first solve; above it the matrix is factorised again with partial pivoting
 FALLBACK_PERMC = "COLAMD"  # the pivoting LU: SuperLU's column ordering and default partial pivoting
 CACHE_SIZE = 16  # orderings kept (one per sparsity pattern)
-_PROBE_SEED = 20260518
 
 _log = logging.getLogger(__name__)
 
@@ -162,18 +161,22 @@ class Factor:
     """The sparse LU of a square matrix M. ``solve(b, trans)`` solves M x = b ('N'), M^T x = b ('T') or M^H x = b
     ('H') for a vector (n,) or a block (n, k); complex right-hand sides of a real M are solved by parts.
 
-    Attributes: ``method`` ("nested-dissection" or "colamd", and "+pivoting" for a fallback), ``ordering``,
-    ``backward_error`` of the probe, ``seconds`` (factorisation and probe, the ordering excluded), ``nnz``
-    (nnz of L + U).
+    The first solve (with a nonzero right-hand side) is checked: if its normwise backward error
+    ``max_k ||M x_k - b_k|| / (||M|| ||x_k|| + ||b_k||)`` (infinity norms, per column) is above BACKWARD_ERROR_TOL,
+    M is factorised again with COLAMD and partial pivoting, a :class:`PivotingWarning` is issued and the solve is
+    repeated with that factor. Attributes: ``method`` ("nested-dissection" or "colamd", "+pivoting" after a
+    fallback), ``ordering``, ``backward_error`` (of the checked solve; nan before), ``seconds`` (the factorisation,
+    the ordering excluded), ``nnz`` (nnz of L + U).
     """
 
-    def __init__(self, lu, perm, method: str, order: Ordering | None, shape, dtype, seconds: float):
+    def __init__(self, M, lu, perm, method: str, order: Ordering | None, seconds: float, check: bool = True):
         self._lu = lu
         self._perm = perm
+        self._M = M if check else None  # kept until the first solve has been checked
         self.method = method
         self.ordering = order
-        self.shape = shape
-        self.dtype = np.dtype(dtype)
+        self.shape = M.shape
+        self.dtype = np.dtype(M.dtype)
         self.seconds = seconds
         self.backward_error = np.nan
 
@@ -184,14 +187,22 @@ class Factor:
 
     def solve(self, b, trans: str = "N") -> np.ndarray:
         """x with M x = b ('N'), M^T x = b ('T') or M^H x = b ('H'); b is (n,) or (n, k)."""
+        if trans not in ("N", "T", "H"):
+            raise ValueError(f"trans must be 'N', 'T' or 'H', got {trans!r}")
         b = np.asarray(b)
-        if b.shape[0] != self.shape[0] or b.ndim > 2:
+        if b.ndim not in (1, 2) or b.shape[0] != self.shape[0]:
             raise ValueError(f"right-hand side of shape {b.shape} for a {self.shape[0]} x {self.shape[1]} factor")
         if self.dtype.kind != "c" and np.iscomplexobj(b):
             if trans == "H":
                 trans = "T"
             return self.solve(b.real, trans) + 1j * self.solve(b.imag, trans)
         b = np.asarray(b, dtype=self.dtype)
+        x = self._solve(b, trans)
+        if self._M is not None:
+            x = self._check(b, x, trans)
+        return x
+
+    def _solve(self, b, trans):
         p = self._perm
         if p is None:
             return self._lu.solve(b, trans=trans)
@@ -199,25 +210,55 @@ class Factor:
         x[p] = self._lu.solve(np.ascontiguousarray(b[p]), trans=trans)
         return x
 
+    def _check(self, b, x, trans):
+        M = self._M
+        err = _backward_error(M, x, b, trans)
+        if np.isnan(err):  # b = 0: nothing to check yet
+            return x
+        self.backward_error = err
+        self._M = None
+        if err <= BACKWARD_ERROR_TOL:
+            return x
+        n = self.shape[0]
+        warnings.warn(
+            f"sparse LU with the {self.method} ordering and pivot threshold {DIAG_PIVOT_THRESH} was unstable for "
+            f"this {n} x {n} matrix (backward error {err:.1e} of its first solve); factorised again with "
+            f"{FALLBACK_PERMC} and partial pivoting (slower)", PivotingWarning, stacklevel=3)
+        t0 = time.perf_counter()
+        self._lu, self._perm = spla.splu(M, permc_spec=FALLBACK_PERMC), None
+        self.method += "+pivoting"
+        self.seconds += time.perf_counter() - t0
+        x = self._solve(b, trans)
+        self.backward_error = _backward_error(M, x, b, trans)
+        return x
 
-def _backward_error(M, normM: float, y, b) -> float:
-    r = M @ y - b
-    den = normM * np.max(np.abs(y)) + np.max(np.abs(b))
-    err = np.max(np.abs(r)) / den if den > 0 else np.max(np.abs(r))
+
+def _backward_error(M, x, b, trans="N") -> float:
+    """max over the columns of ||op(M) x - b|| / (||op(M)|| ||x|| + ||b||), infinity norms; nan if b = 0."""
+    if trans == "N":
+        r = M @ x - b
+        w = np.bincount(M.indices, weights=np.abs(M.data), minlength=M.shape[0])  # row sums of |M|
+    else:
+        Mt = M.T if trans == "T" else M.conj().T
+        r = Mt @ x - b
+        w = np.add.reduceat(np.abs(M.data), M.indptr[:-1]) if M.nnz else np.zeros(M.shape[1])
+        w[np.diff(M.indptr) == 0] = 0.0  # reduceat of an empty column gives the next value
+    norm = float(np.max(w)) if w.size else 0.0
+    r, x, b = (a.reshape(a.shape[0], -1) for a in (r, x, b))
+    den = norm * np.max(np.abs(x), axis=0) + np.max(np.abs(b), axis=0)
+    live = den > 0
+    if not np.any(live):
+        return np.nan
+    err = np.max(np.max(np.abs(r[:, live]), axis=0) / den[live])
     return float(err) if np.isfinite(err) else np.inf
-
-
-def _pivoting(M, order, t0) -> Factor:
-    lu = spla.splu(M, permc_spec=FALLBACK_PERMC)
-    return Factor(lu, None, "colamd", order, M.shape, lu.L.dtype, time.perf_counter() - t0)
 
 
 def factorise(M, order: Ordering | None = None, check: bool = True) -> Factor:
     """Sparse LU of a square real or complex matrix M (any scipy sparse format), with the cached nested-dissection
     ordering of its pattern (or ``order``, an :class:`Ordering` of a pattern containing M's, e.g. of
-    ``ordering(A0, A1, A2)``). With ``check`` the factor solves a random probe and, if its backward error is above
-    BACKWARD_ERROR_TOL (or a pivot is exactly zero), M is factorised again with full partial pivoting and a
-    :class:`PivotingWarning` is issued. Raises RuntimeError if M is singular also for the pivoting LU."""
+    ``ordering(A0, A1, A2)``). With ``check`` the first solve is checked (see :class:`Factor`) and the factor falls
+    back to partial pivoting if it was unstable; a threshold LU that meets an exactly zero pivot falls back at once
+    (with a :class:`PivotingWarning`). Raises RuntimeError if M is singular also for the pivoting LU."""
     M = _csc(M)
     n = M.shape[0]
     if M.shape != (n, n):
@@ -229,45 +270,18 @@ def factorise(M, order: Ordering | None = None, check: bool = True) -> Factor:
         raise ValueError(f"ordering of {order.n} unknowns for a matrix of {n}")
     t0 = time.perf_counter()
     if order.perm is None:
-        f = _pivoting(M, order, t0)
-        if check:
-            f.backward_error = _probe(M, f)
-        return f
+        lu = spla.splu(M, permc_spec=FALLBACK_PERMC)
+        return Factor(M, lu, None, order.method, order, time.perf_counter() - t0, check=False)
     p = order.perm
-    A = M[:, p]  # column permutation: cheap in CSC
-    A = A.tocsr()[p].tocsc()  # row permutation
-    reason = None
+    A = M[p][:, p]
     try:
         lu = spla.splu(A, permc_spec="NATURAL", diag_pivot_thresh=DIAG_PIVOT_THRESH,
                        options=dict(SymmetricMode=True))
     except RuntimeError as exc:  # "Factor is exactly singular": a zero pivot the threshold kept
-        lu, reason = None, f"zero pivot ({exc})"
-    if lu is not None:
-        f = Factor(lu, p, order.method, order, M.shape, M.dtype, time.perf_counter() - t0)
-        if not check:
-            return f
-        f.backward_error = _probe(M, f)
-        f.seconds = time.perf_counter() - t0
-        if f.backward_error <= BACKWARD_ERROR_TOL:
-            return f
-        reason = f"backward error {f.backward_error:.1e} of a probe solve"
-    f = _pivoting(M, order, t0)  # raises RuntimeError if M is singular
-    warnings.warn(
-        f"sparse LU with the nested-dissection ordering and pivot threshold {DIAG_PIVOT_THRESH} was unstable for "
-        f"this {n} x {n} matrix ({reason}); factorised again with COLAMD and full partial pivoting (slower)",
-        PivotingWarning, stacklevel=2)
-    f.method = f"{order.method}+pivoting"
-    f.backward_error = _probe(M, f)
-    f.seconds = time.perf_counter() - t0
-    return f
-
-
-def _probe(M, f: Factor) -> float:
-    """Backward error of the solve of M y = M x for a fixed random x."""
-    rng = np.random.default_rng(_PROBE_SEED)
-    x = rng.standard_normal(M.shape[0])
-    if M.dtype.kind == "c":
-        x = x + 1j * rng.standard_normal(M.shape[0])
-    b = M @ x
-    normM = float(abs(M).sum(axis=1).max()) if M.nnz else 0.0
-    return _backward_error(M, normM, f.solve(b), b)
+        lu = spla.splu(M, permc_spec=FALLBACK_PERMC)  # raises RuntimeError if M is singular
+        warnings.warn(
+            f"sparse LU with the {order.method} ordering and pivot threshold {DIAG_PIVOT_THRESH} met a zero pivot "
+            f"for this {n} x {n} matrix ({exc}); factorised again with {FALLBACK_PERMC} and partial pivoting",
+            PivotingWarning, stacklevel=2)
+        return Factor(M, lu, None, order.method + "+pivoting", order, time.perf_counter() - t0, check=False)
+    return Factor(M, lu, p, order.method, order, time.perf_counter() - t0, check=check)

@@ -41,13 +41,16 @@ def test_solves_vectors_blocks_and_transposes(complex_):
     n = M.shape[0]
     Md = M.toarray()
     f = sparse_lu.factorise(M)
-    assert f.method == "nested-dissection" and f.backward_error < 1e-14
+    assert f.method == "nested-dissection" and np.isnan(f.backward_error)
+    f.solve(np.zeros(n))  # nothing to check
+    assert np.isnan(f.backward_error)
     rng = np.random.default_rng(1)
     for b in (rng.standard_normal(n), rng.standard_normal((n, 3)), rng.standard_normal((n, 2)) + 1j * rng.standard_normal((n, 2))):
         for trans, A in (("N", Md), ("T", Md.T), ("H", Md.conj().T)):
             x = f.solve(b, trans=trans)
             assert x.shape == b.shape
             assert np.abs(A @ x - b).max() <= 1e-12 * np.abs(b).max(), trans
+    assert f.backward_error < 1e-15  # of the first (checked) solve
 
 
 def test_ordering_is_cached_per_pattern_and_lowers_the_fill():
@@ -65,20 +68,25 @@ def test_ordering_is_cached_per_pattern_and_lowers_the_fill():
     A, B = convection_matrix(seed=1), sp.diags(np.arange(1.0, M.shape[0] + 1)).tocsc()
     u = sparse_lu.ordering(A, B)
     f = sparse_lu.factorise(A + 2j * B, u)
-    assert f.ordering is u and f.backward_error < 1e-14
+    f.solve(np.ones(A.shape[0]))
+    assert f.ordering is u and f.backward_error < 1e-15
 
 
 def test_unstable_threshold_lu_falls_back_to_pivoting(monkeypatch):
-    """Tiny diagonal pivots kept by a zero threshold grow the factors; the probe catches it, the matrix is factorised
-    again with partial pivoting and a PivotingWarning says so."""
+    """Tiny diagonal pivots kept by a zero threshold grow the factors; the check of the first solve catches it, the
+    matrix is factorised again with partial pivoting, the solve repeated, and a PivotingWarning says so."""
     monkeypatch.setattr(sparse_lu, "DIAG_PIVOT_THRESH", 0.0)
     blocks = [sp.csc_matrix(np.array([[1e-14, 1.0], [1.0, 1.0]]) * (1 + 0.1 * k)) for k in range(50)]
     M = sp.block_diag(blocks, format="csc") + sp.eye(100, k=2, format="csc") * 1e-3
     b = np.arange(1.0, 101.0)
-    with pytest.warns(sparse_lu.PivotingWarning, match="factorised again with COLAMD"):
+    for trans, A in (("N", M), ("T", M.T)):
         f = sparse_lu.factorise(M)
-    assert f.method == "nested-dissection+pivoting" and f.backward_error < 1e-14
-    assert np.abs(M @ f.solve(b) - b).max() < 1e-12 * b.max()
+        assert f.method == "nested-dissection"
+        with pytest.warns(sparse_lu.PivotingWarning, match="factorised again with COLAMD"):
+            x = f.solve(b, trans=trans)
+        assert f.method == "nested-dissection+pivoting" and f.backward_error < 1e-15
+        assert np.abs(A @ x - b).max() < 1e-12 * b.max()
+        assert np.abs(A @ f.solve(2 * b, trans=trans) - 2 * b).max() < 1e-12 * b.max()
 
 
 def test_without_pymetis_colamd_is_used_and_logged_once(monkeypatch, caplog):
@@ -89,7 +97,8 @@ def test_without_pymetis_colamd_is_used_and_logged_once(monkeypatch, caplog):
     with caplog.at_level(logging.INFO, logger="core.sparse_lu"):
         f = sparse_lu.factorise(M)
         sparse_lu.factorise(convection_matrix(25, 20))
-    assert f.method == "colamd" and f.backward_error < 1e-14
+    b = np.ones(M.shape[0])
+    assert f.method == "colamd" and np.abs(M @ f.solve(b) - b).max() < 1e-12
     assert sum("pymetis is not installed" in r.message for r in caplog.records) == 1
 
 
