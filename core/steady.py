@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.interpolate import RectBivariateSpline
 
 from . import elements, sparse_lu
 from .conventions import GAMMA, MAX_LOCAL_MACH, NU0, NU1, T_MIN, temperature_ratio
@@ -45,10 +46,11 @@ DIRECT_STEPS = 30  # Newton steps of the first, direct attempt above the continu
 class ConvergenceError(RuntimeError):
     """Newton's method did not converge; carries the last residual and the history."""
 
-    def __init__(self, message: str, residual: float, history: list[float]):
+    def __init__(self, message: str, residual: float, history: list[float], converged_grid=None):
         super().__init__(message)
         self.residual = residual
         self.history = history
+        self.converged_grid = converged_grid  # (ni, nj) of the finest coarser grid that converged, or None
 
 
 @dataclass(frozen=True)
@@ -301,9 +303,21 @@ def element_state(disc: Discretisation, U: np.ndarray, flow: FlowCondition, up_k
     return ElementState(phi_e, q, q2, temp, clipped, rho, mach2, up, up_k, sel_own, mhat2, nu, rho_t)
 
 
+FAR_FIELD_CACHE = 8  # far-field operators kept per grid (one per free stream: Mach continuation, Mach tangent)
+
+
 def outer_boundary(disc: Discretisation, flow: FlowCondition) -> FarField:
-    """The far-field operators of this grid and free stream (:mod:`core.far_field`)."""
-    return far_field(disc.grid, flow.mach, flow.alpha)
+    """The far-field operators of this grid and free stream (:mod:`core.far_field`), kept in ``disc.cache`` for the
+    last FAR_FIELD_CACHE free streams (every residual and Jacobian needs them)."""
+    cache = disc.cache.setdefault("far_field", {})
+    key = (float(flow.mach), float(flow.alpha))
+    ff = cache.get(key)
+    if ff is None:
+        ff = far_field(disc.grid, flow.mach, flow.alpha)
+        if len(cache) >= FAR_FIELD_CACHE:
+            cache.pop(next(iter(cache)))
+        cache[key] = ff
+    return ff
 
 
 def _ring_values(disc: Discretisation, ff: FarField, U: np.ndarray) -> np.ndarray:
@@ -380,6 +394,7 @@ class NewtonStep:
     residual: float  # scaled residual ||D R||_inf after the step
     step_length: float
     supersonic_elements: int
+    grid: tuple[int, int] = (0, 0)  # (ni, nj) of the grid of this step (coarser grids first in a grid sequence)
 
 
 def scaled_norm(disc: Discretisation, R: np.ndarray) -> float:
@@ -461,7 +476,7 @@ def newton(disc, U, flow, tol, max_iter, history, callback=None, max_halvings=10
         best.append(min(best[-1], res))
         st = element_state(disc, U, flow)  # also the state of the next Jacobian
         n_sup = int(np.sum(np.real(st.mach2) > 1.0))
-        step = NewtonStep(len(history) + 1, flow.mach, res, lam, n_sup)
+        step = NewtonStep(len(history) + 1, flow.mach, res, lam, n_sup, disc.grid.shape)
         history.append(step)
         if callback is not None:
             callback(step)
@@ -488,6 +503,132 @@ def _unphysical_mach(disc, U, flow) -> float | None:
     return m_max if np.any(st.clipped) or m_max > MAX_LOCAL_MACH else None
 
 
+# --------------------------------------------------------------------------------------------------------------
+# Grid sequencing: solve on every other node first.
+
+SEQUENCE_MIN_GRID = (33, 9)  # the coarsest grid of a sequence has at least this many nodes (around, outward)
+SEQUENCE_TOL = 1e-6  # scaled residual to which the coarser grids of a sequence are solved
+
+
+@dataclass(frozen=True)
+class CoarseLevel:
+    """The next coarser grid of a grid sequence: every other node of the fine grid in i and in j (the outer circle
+    always kept), so its nodes are fine-grid nodes. ``i``, ``j``: fine-grid indices of its grid lines."""
+
+    disc: Discretisation
+    i: np.ndarray
+    j: np.ndarray
+
+
+def coarse_level(disc: Discretisation) -> CoarseLevel | None:
+    """The coarser grid of ``disc``'s grid for grid sequencing (kept in ``disc.cache``), or None when it would have
+    fewer nodes than SEQUENCE_MIN_GRID or the number of intervals around is not even.
+
+    The coarse grid is a subset of the fine grid's nodes rather than ``make_ogrid`` of the coarser size: make_ogrid's
+    grids are not nested (the wall points are, but the wall normals and the radial stretching differ; 257x101 against
+    129x51: nodes up to 1.5 radial spacings apart)."""
+    if "coarse" in disc.cache:
+        return disc.cache["coarse"]
+    g = disc.grid
+    ni, nj = g.shape
+    level = None
+    if (ni - 1) % 4 == 0 and (ni - 1) // 2 + 1 >= SEQUENCE_MIN_GRID[0] and (nj + 1) // 2 + 1 >= SEQUENCE_MIN_GRID[1]:
+        i = np.arange(0, ni, 2)
+        j = np.unique(np.r_[np.arange(0, nj, 2), nj - 1])
+        cg = OGrid(x=g.x[np.ix_(i, j)], y=g.y[np.ix_(i, j)], t=g.t[i], radius=g.radius, airfoil=g.airfoil)
+        level = CoarseLevel(discretise(cg), i, j)
+    disc.cache["coarse"] = level
+    return level
+
+
+def prolong(level: CoarseLevel, U_coarse: np.ndarray, disc: Discretisation, flow: FlowCondition) -> np.ndarray:
+    """The initial guess on the fine grid from a coarse-grid solution: the disturbance potential (Phi minus the free
+    stream, on both sides of the cut, so that it is continuous in i) interpolated by a bicubic spline in the grid
+    indices (i, j), the free stream added back, and the same circulation. (Bicubic against bilinear: one Newton step
+    fewer on the fine grid, NACA 0012 at M 0.8, alpha 0, 129x51 and 257x101, and M 0.75, alpha 2, 129x51.)"""
+    cg, g = level.disc.grid, disc.grid
+    ca, sa = np.cos(flow.alpha), np.sin(flow.alpha)
+    phi_c = level.disc.full_field(U_coarse) - (cg.x * ca + cg.y * sa)
+    spline = RectBivariateSpline(level.i.astype(float), level.j.astype(float), phi_c, kx=3, ky=3)
+    phi = spline(np.arange(g.ni, dtype=float), np.arange(g.nj, dtype=float)) + g.x * ca + g.y * sa
+    U = np.empty(disc.n + 1)
+    U[g.node_ids[:-1].ravel()] = phi[:-1].ravel()
+    U[disc.n] = U_coarse[level.disc.n]
+    return U
+
+
+def _sequenced(disc, flow, tol, max_iter, continuation_start, history, callback):
+    """Solve on the coarser grid (itself sequenced), interpolate, Newton on this grid. Returns (U, ok, res,
+    converged): converged is the shape of the finest grid of the sequence that converged, or None."""
+    level = coarse_level(disc)
+    if level is None:
+        return None, False, np.inf, None
+    Uc, ok, res, converged = _solve(level.disc, flow, SEQUENCE_TOL, max_iter, continuation_start, history, callback)
+    if not ok:
+        return None, False, np.inf, converged
+    converged = level.disc.grid.shape
+    U, ok, res = newton(disc, prolong(level, Uc, disc, flow), flow, tol, max_iter, history, callback)
+    ok = ok and _unphysical_mach(disc, U, flow) is None
+    return U, ok, res, disc.grid.shape if ok else converged
+
+
+def _solve(disc, flow, tol, max_iter, continuation_start, history, callback, sequencing=True):
+    """Above continuation_start the grid sequence first (if there is a coarser grid), else or if it fails the cold
+    start on this grid. Returns (U, ok, res, converged) with ok only for a physical state; converged as in
+    _sequenced."""
+    converged = None
+    if sequencing and flow.mach > continuation_start:
+        U, ok, res, converged = _sequenced(disc, flow, tol, max_iter, continuation_start, history, callback)
+        if ok:
+            return U, ok, res, converged
+    U, ok, res = _cold_start(disc, flow, tol, max_iter, continuation_start, history, callback)
+    ok = ok and _unphysical_mach(disc, U, flow) is None
+    return U, ok, res, disc.grid.shape if ok else converged
+
+
+def _cold_start(disc, flow, tol, max_iter, continuation_start, history, callback):
+    """From the free stream: Newton's method straight away (at most DIRECT_STEPS steps above continuation_start)
+    and, if that fails or lands on an unphysical state, continuation in Mach number. Returns (U, ok, res)."""
+    mach, alpha_deg, nu0, nu1 = flow.mach, flow.alpha_deg, flow.nu0, flow.nu1
+    if mach <= continuation_start:
+        return newton(disc, initial_guess(disc, flow), flow, tol, max_iter, history, callback)
+    # first Newton's method straight from the free stream (enough for most transonic cases, 2-3 times faster
+    # than the Mach continuation); if it fails, or lands on an unphysical state, continue in Mach number
+    U, ok, res = newton(disc, initial_guess(disc, flow), flow, tol, min(max_iter, DIRECT_STEPS), history, callback)
+    ok = ok and _unphysical_mach(disc, U, flow) is None
+    if ok:
+        return U, ok, res
+    U_done = initial_guess(disc, FlowCondition(continuation_start, alpha_deg, nu0, nu1))
+    m_done, dm, m_next = None, 0.025, continuation_start
+    U_start = U_done
+    while True:
+        last = m_next >= mach
+        f = FlowCondition(min(m_next, mach), alpha_deg, nu0, nu1)
+        n0 = len(history)
+        Ut, ok, res = newton(disc, U_start, f, tol if last else 1e-6, max_iter, history, callback)
+        if ok and last:
+            return Ut, ok, res
+        if ok:
+            U_done, m_done = Ut, m_next
+            tangent = mach_tangent(disc, U_done, f)
+            if len(history) - n0 <= 5:
+                dm = min(2 * dm, 0.025)
+        else:
+            if m_done is None or dm < 0.002:
+                return Ut, ok, res
+            dm *= 0.5
+        m_next = min(mach, (m_done if m_done is not None else continuation_start) + dm)
+        if m_done is not None:  # Euler predictor along the solution path
+            U_done_pred = U_done + (m_next - m_done) * tangent
+            Rp = residual(disc, U_done_pred, FlowCondition(m_next, alpha_deg, nu0, nu1))
+            if np.all(np.isfinite(Rp)):
+                U_start = U_done_pred
+            else:
+                U_start = U_done
+        else:
+            U_start = U_done
+
+
 def solve_steady(
     grid: OGrid,
     mach: float,
@@ -500,60 +641,36 @@ def solve_steady(
     nu1: float = NU1,
     callback=None,
     initial: np.ndarray | None = None,
+    sequencing: bool = True,
 ) -> "SteadyFlow":
     """Solve the steady problem from a cold start (or from ``initial``, a U vector of the same grid).
 
-    Robustness: damped Newton; above ``continuation_start`` Newton's method is tried first straight from the free
+    Grid sequencing (``sequencing``, above ``continuation_start`` when the grid has a coarser level,
+    :func:`coarse_level`): the problem is first solved on every other node in i and j (recursively, down to
+    SEQUENCE_MIN_GRID; the coarser grids to SEQUENCE_TOL) and the solution interpolated (:func:`prolong`) as the
+    initial guess on this grid, so that the Newton steps on the fine grid hardly depend on its size (a cold start
+    needs more steps on finer grids in transonic flow, and did not converge on 513x201 at M 0.8). If a level fails,
+    it is solved from a cold start instead. Below continuation_start the cold start takes the same few steps on
+    every grid and is used directly.
+
+    Cold start: damped Newton; above ``continuation_start`` Newton's method is tried first straight from the free
     stream (at most DIRECT_STEPS steps) and, if that fails, the Mach number is raised from that value in steps
     (each intermediate solve to 1e-6), a step that fails is halved and a step that converges fast is doubled
-    (at most 0.025), with an Euler predictor (the Mach tangent of the solution path). Raises ConvergenceError when it does not converge: never returns an unconverged flow.
+    (at most 0.025), with an Euler predictor (the Mach tangent of the solution path). ``max_iter`` caps the Newton
+    steps of each stage (grid level, continuation step). The history holds every Newton step taken, on every grid
+    (``NewtonStep.grid``). Raises ConvergenceError when it does not converge: never returns an unconverged flow.
     """
     flow = FlowCondition(mach, alpha_deg, nu0, nu1)
     t0 = time.perf_counter()
     disc = discretise(grid) if disc is None else disc
     history: list[NewtonStep] = []
+    converged = None
     if initial is not None:
         U, ok, res = newton(disc, np.array(initial, float), flow, tol, max_iter, history, callback)
-    elif mach <= continuation_start:
-        U, ok, res = newton(disc, initial_guess(disc, flow), flow, tol, max_iter, history, callback)
     else:
-        # first Newton's method straight from the free stream (enough for most transonic cases, 2-3 times faster
-        # than the Mach continuation); if it fails, or lands on an unphysical state, continue in Mach number
-        U, ok, res = newton(disc, initial_guess(disc, flow), flow, tol, min(max_iter, DIRECT_STEPS), history,
-                            callback)
-        ok = ok and _unphysical_mach(disc, U, flow) is None
-    if initial is None and mach > continuation_start and not ok:
-        U_done = initial_guess(disc, FlowCondition(continuation_start, alpha_deg, nu0, nu1))
-        m_done, dm, m_next = None, 0.025, continuation_start
-        U_start = U_done
-        while True:
-            last = m_next >= mach
-            f = FlowCondition(min(m_next, mach), alpha_deg, nu0, nu1)
-            n0 = len(history)
-            Ut, ok, res = newton(disc, U_start, f, tol if last else 1e-6, max_iter, history, callback)
-            if ok and last:
-                U = Ut
-                break
-            if ok:
-                U_done, m_done = Ut, m_next
-                tangent = mach_tangent(disc, U_done, f)
-                if len(history) - n0 <= 5:
-                    dm = min(2 * dm, 0.025)
-            else:
-                if m_done is None or dm < 0.002:
-                    U = Ut
-                    break
-                dm *= 0.5
-            m_next = min(mach, (m_done if m_done is not None else continuation_start) + dm)
-            if m_done is not None:  # Euler predictor along the solution path
-                U_done_pred = U_done + (m_next - m_done) * tangent
-                Rp = residual(disc, U_done_pred, FlowCondition(m_next, alpha_deg, nu0, nu1))
-                if np.all(np.isfinite(Rp)):
-                    U_start = U_done_pred
-                else:
-                    U_start = U_done
-            else:
-                U_start = U_done
+        U, ok, res, converged = _solve(disc, flow, tol, max_iter, continuation_start, history, callback, sequencing)
+        if not ok:  # a converged state here is an unphysical one: reported as such below
+            ok = scaled_norm(disc, residual(disc, U, flow)) <= tol
     seconds = time.perf_counter() - t0
     m_max = _unphysical_mach(disc, U, flow) if ok else None
     if m_max is not None:
@@ -565,14 +682,21 @@ def solve_steady(
             [h.residual for h in history],
         )
     if not ok:
-        raise ConvergenceError(
-            f"Newton's method did not converge for M = {mach}, alpha = {alpha_deg} deg "
-            f"(scaled residual {res:.3e} after {len(history)} steps); try a finer grid, a lower Mach number "
-            "or a smaller angle of attack",
-            res,
-            [h.residual for h in history],
-        )
+        raise ConvergenceError(non_convergence_message(mach, alpha_deg, res, len(history), grid.shape, converged),
+                               res, [h.residual for h in history], converged)
     return SteadyFlow.from_solution(disc, flow, U, history, seconds)
+
+
+def non_convergence_message(mach, alpha_deg, res, steps, shape, converged) -> str:
+    """What to say when Newton's method fails on a grid of ``shape``: if a coarser grid of the sequence converged
+    (``converged``, its shape), that a grid of that size has a solution; in any case the flow conditions and the cap
+    on Newton steps per stage."""
+    coarser = (f"the {converged[0]}x{converged[1]} grid of the grid sequence (every other node) did converge, so a "
+               f"grid of that size may be used; else " if converged is not None and tuple(converged) != tuple(shape)
+               else "")
+    return (f"Newton's method did not converge for M = {mach}, alpha = {alpha_deg} deg on {shape[0]}x{shape[1]} "
+            f"(scaled residual {res:.3e} after {steps} steps); {coarser}try a lower Mach number, a smaller angle of "
+            "attack or a larger max_iter")
 
 
 @dataclass(frozen=True)

@@ -438,9 +438,16 @@ def _solve(case: _Case, progress) -> "core.steady.SteadyFlow":
         steps = len(exc.history)
         raise NoConvergence(
             f"Newton's method did not converge for {case.describe()}: last scaled residual {exc.residual:.3e} "
-            f"after {steps} Newton step{'' if steps == 1 else 's'}; try a finer --grid (e.g. 257x101), a lower "
-            "--mach, a smaller --alpha or a larger --max-iter"
+            f"after {steps} Newton step{'' if steps == 1 else 's'}; {convergence_hint(exc)}"
         ) from None
+
+
+def convergence_hint(exc) -> str:
+    """What to try after a core.steady.ConvergenceError, in command-line options: the coarser grid of the grid
+    sequence if it converged (a grid of that size has a solution), the flow conditions, the cap on Newton steps."""
+    g = getattr(exc, "converged_grid", None)
+    coarser = f"--grid {g[0]}x{g[1]} (the grid of every other node converged), " if g is not None else ""
+    return f"try {coarser}a lower --mach, a smaller --alpha or a larger --max-iter"
 
 
 def cmd_steady(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:

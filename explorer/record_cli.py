@@ -281,8 +281,8 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
                 steps = len(exc.history)
                 raise NoConvergence(
                     f"Newton's method did not converge for {case_in.describe()}: last scaled residual "
-                    f"{exc.residual:.3e} after {steps} Newton step{'' if steps == 1 else 's'}; try a finer --grid, "
-                    "a lower --mach, a smaller --alpha or a larger --max-iter") from None
+                    f"{exc.residual:.3e} after {steps} Newton step{'' if steps == 1 else 's'}; "
+                    f"{cli.convergence_hint(exc)}") from None
             except ValueError as exc:
                 raise InputError(_one_line(exc)) from None
             flow, ops = case.steady, case.ops

@@ -262,4 +262,15 @@ def test_no_convergence_exit_3(json_flag):
     assert "did not converge" in line and "residual" in line and "after 1 Newton step;" in line
     residual = float(line.split("residual ")[1].split()[0])
     assert 1e-10 < residual < 1.0
-    assert "--grid" in line and "--max-iter" in line  # what to try
+    assert "--max-iter" in line and "--mach" in line  # what to try
+    assert "--grid" not in line  # a coarser grid only when one of the grid sequence converged (below)
+
+
+def test_no_convergence_hint_names_the_coarser_grid_that_converged():
+    from explorer.cli import convergence_hint
+    from core.steady import ConvergenceError
+
+    exc = ConvergenceError("...", 3e-6, [1e-3, 3e-6], converged_grid=(257, 101))
+    assert convergence_hint(exc).startswith("try --grid 257x101 (the grid of every other node converged), ")
+    assert convergence_hint(ConvergenceError("...", 1e-3, [1e-3])) == (
+        "try a lower --mach, a smaller --alpha or a larger --max-iter")

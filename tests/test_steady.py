@@ -142,7 +142,26 @@ def test_shock_without_oscillation(case, request):
 def test_not_converged_is_an_error(grid_default, disc_default):
     with pytest.raises(steady.ConvergenceError) as e:
         steady.solve_steady(grid_default, 0.7, 2.0, disc=disc_default, max_iter=1, continuation_start=0.8)
-    assert e.value.residual > 1e-10
+    assert e.value.residual > 1e-10 and e.value.converged_grid is None
+    assert "a lower Mach number, a smaller angle of attack or a larger max_iter" in str(e.value)
+    # a failure on the finest grid of a sequence names the coarser grid that converged
+    msg = steady.non_convergence_message(0.8, 0.0, 3e-6, 40, (513, 201), (257, 101))
+    assert "on 513x201" in msg and "the 257x101 grid of the grid sequence (every other node) did converge" in msg
+
+
+def test_grid_sequence_gives_the_cold_start_solution(grid_default, disc_default, transonic_sym):
+    """Grid sequencing (129x51 <- 65x26 <- 33x14) converges to the solution of the cold start, in fewer steps on the
+    finest grid (measured: 4 against 9)."""
+    cold = steady.solve_steady(grid_default, 0.8, 0.0, disc=disc_default, sequencing=False)
+    assert {h.grid for h in cold.history} == {(129, 51)}
+    assert {h.grid for h in transonic_sym.history} == {(33, 14), (65, 26), (129, 51)}
+    fine = [h for h in transonic_sym.history if h.grid == (129, 51)]
+    assert len(fine) < cold.iterations
+    assert np.max(np.abs(transonic_sym.U - cold.U)) < 1e-9
+    assert transonic_sym.shocks[0]["x"] == pytest.approx(cold.shocks[0]["x"], abs=1e-9)
+    level = steady.coarse_level(disc_default)
+    assert level.disc.grid.shape == (65, 26) and steady.coarse_level(disc_default) is level
+    np.testing.assert_array_equal(level.disc.grid.x, grid_default.x[::2][:, list(range(0, 51, 2))])
 
 
 @pytest.mark.parametrize("mach,alpha", [(0.0, 1.0), (1.0, 0.0), (-0.3, 0.0), (float("nan"), 0.0), (0.5, float("inf"))])
