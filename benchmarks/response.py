@@ -1,19 +1,20 @@
 """Timing of the unsteady frequency response (what ``eigenfoil response`` does): steady solve, linearisation, and the
 direct solve of equation (7) per frequency, split into its parts, against a whole 41-frequency sweep.
 
-    python3 benchmarks/response.py             (from the repo root; several minutes on 2 cores)
-    python3 benchmarks/response.py --quick     (129x51 only; about a minute)
-    python3 benchmarks/response.py --threaded  (leave OpenBLAS threading as it is; default: one thread, as the CLI)
+    PYTHONPATH=. python3 benchmarks/response.py             (from the repo root; several minutes on 2 cores)
+    PYTHONPATH=. python3 benchmarks/response.py --quick     (129x51 only; about a minute)
+    PYTHONPATH=. python3 benchmarks/response.py --threaded  (leave OpenBLAS threading as it is; default: one
+                                                            thread, as the CLI)
 
 For NACA 0012 at alpha = 0, M = 0.5 (subsonic) and M = 0.8 (transonic), on 129x51 and 257x101, all in one run:
 
 * steady: one ``solve_steady`` from a cold start (discretisation and Mach continuation included, grid generation not);
 * linearise: ``core.unsteady.linearise`` about that flow (A0, A1, A2, both motions' right-hand sides, load operators);
 * per frequency, as ``frequency_response`` does it: matrix (``ops.matrix(w)``: A0 + j w A1 + w^2 A2 to CSC), LU
-  (``scipy.sparse.linalg.splu`` of that matrix, the same ordering), solve (building the right-hand side and the
-  back-substitution, for both motions), loads (``ops.loads``, both motions), and their sum. The LU's pivoting, and so
-  its fill and time, change with the frequency (129x51, M 0.5: fill 7.7 at omega_bar = 1, 9.5 at 2; LU 30 % slower),
-  so each part is the mean over omega_bar = 0, 0.5, 1, 1.5, 2 (SPLIT) of its median time at each;
+  (``core.sparse_lu.factorise`` of that matrix with the operators' cached ordering), solve (building the right-hand
+  side and the back-substitution, for both motions), loads (``ops.loads``, both motions), and their sum. The LU's
+  pivoting, and so its fill and time, change with the frequency, so each part is the mean over omega_bar = 0, 0.5, 1,
+  1.5, 2 (SPLIT) of its median time at each (benchmarks/lu.py compares this LU with the one it replaced);
 * sweep: ``frequency_response`` over omega_bar = 0..2 (41 frequencies) with both motions;
 * sweep / (41 LU): how much of the sweep the LUs are not (1 = nothing but LUs).
 
@@ -24,21 +25,17 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 import time
 from contextlib import nullcontext
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import numpy as np
 
-import numpy as np  # noqa: E402
-import scipy.sparse.linalg as spla  # noqa: E402
-
-from core.eigenmodes import blas_threads  # noqa: E402
-from core.geometry import load_airfoil  # noqa: E402
-from core.grid import make_ogrid  # noqa: E402
-from core.steady import solve_steady  # noqa: E402
-from core.unsteady import MOTIONS, frequency_response, linearise  # noqa: E402
+from core import sparse_lu
+from core.eigenmodes import blas_threads
+from core.geometry import load_airfoil
+from core.grid import make_ogrid
+from core.steady import solve_steady
+from core.unsteady import MOTIONS, frequency_response, linearise
 
 CASES = [("subsonic", 0.5, 0.0), ("transonic", 0.8, 0.0)]
 GRIDS = [(129, 51), (257, 101)]
@@ -46,7 +43,6 @@ SPLIT = np.linspace(0.0, 2.0, 5)  # the frequencies of the per-frequency split (
 SWEEP = np.linspace(0.0, 2.0, 41)
 REPEATS = 3  # per-frequency parts, at each frequency of SPLIT
 SWEEP_REPEATS = 3  # steady solve, linearise, sweep
-PERMC = "MMD_AT_PLUS_A"  # as core.unsteady.frequency_response
 
 
 def median_time(fn, repeats: int) -> tuple[float, object]:
@@ -62,11 +58,12 @@ def median_time(fn, repeats: int) -> tuple[float, object]:
 def per_frequency(ops, w: float) -> dict:
     """Median times (s) of the parts of one direct solve at w, both motions, as frequency_response does it."""
     t_matrix, K = median_time(lambda: ops.matrix(w), REPEATS)
-    t_lu, lu = median_time(lambda: spla.splu(K, permc_spec=PERMC), REPEATS)
+    order = ops.ordering()
+    t_lu, lu = median_time(lambda: sparse_lu.factorise(K, order), REPEATS)
     t_solve, v = median_time(lambda: {m: lu.solve(ops.rhs(m, w)) for m in MOTIONS}, REPEATS)
     t_loads, _ = median_time(lambda: {m: ops.loads(m, w, v[m]) for m in MOTIONS}, REPEATS)
     return {"matrix": t_matrix, "lu": t_lu, "solve": t_solve, "loads": t_loads, "nnz": K.nnz,
-            "fill": (lu.L.nnz + lu.U.nnz) / K.nnz}
+            "fill": lu.nnz / K.nnz}
 
 
 def mean_split(ops) -> dict:

@@ -1,13 +1,13 @@
 """Timing of the steady solver: whole solves, and one Newton step against one sparse LU of its Jacobian.
 
-    python3 benchmarks/steady.py            (from the repo root; about 20 s on 2 cores)
+    PYTHONPATH=. python3 benchmarks/steady.py            (from the repo root; about 20 s on 2 cores)
 
 For NACA 0012 subsonic (M 0.5, alpha 2) and transonic (M 0.8, alpha 0), on 129x51 and 257x101, all in one run:
 
 * solve: wall time of one ``solve_steady`` from a cold start (discretisation and Mach continuation included, grid
   generation not), and its number of Newton steps;
 * step: one Newton step at the converged state, as ``core.steady.newton`` does it: residual, element state,
-  Jacobian, sparse LU (``core.steady.factorise``), solve;
+  Jacobian, sparse LU (``core.steady.factorise`` with the grid's ordering, ``core.steady.jacobian_ordering``), solve;
 * LU: ``factorise`` alone, of the same Jacobian;
 * step / LU: how much of a Newton step the LU is not.
 
@@ -16,15 +16,11 @@ Per-step timings are the median of 5 repetitions.
 from __future__ import annotations
 
 import statistics
-import sys
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from core.geometry import load_airfoil  # noqa: E402
-from core.grid import make_ogrid  # noqa: E402
-from core import steady  # noqa: E402
+from core.geometry import load_airfoil
+from core.grid import make_ogrid
+from core import steady
 
 CASES = [("subsonic", 0.5, 2.0), ("transonic", 0.8, 0.0)]
 GRIDS = [(129, 51), (257, 101)]
@@ -45,7 +41,7 @@ def newton_step(disc, U, flow):
     R = steady.residual(disc, U, flow)
     st = steady.element_state(disc, U, flow)
     J = steady.jacobian(disc, U, flow, state=st)
-    return steady.factorise(J).solve(-R)
+    return steady.factorise(J, steady.jacobian_ordering(disc)).solve(-R)
 
 
 def main() -> int:
@@ -63,10 +59,11 @@ def main() -> int:
             t_solve = time.perf_counter() - t0
             disc, U, flow = sol.disc, sol.U, sol.flow
             J = steady.jacobian(disc, U, flow)
-            lu = steady.factorise(J)
-            fill = (lu.L.nnz + lu.U.nnz) / J.nnz
+            order = steady.jacobian_ordering(disc)
+            lu = steady.factorise(J, order)
+            fill = lu.nnz / J.nnz
             t_step = median_time(lambda: newton_step(disc, U, flow))
-            t_lu = median_time(lambda: steady.factorise(J))
+            t_lu = median_time(lambda: steady.factorise(J, order))
             print(f"{name:<10} {mach:>4} {alpha:>5} {f'{ni}x{nj}':>8} {disc.n_unknowns:>8} {J.nnz:>8} {fill:>9.1f} "
                   f"{t_solve:>8.2f} {sol.iterations:>5} {1e3 * t_step:>8.1f} {1e3 * t_lu:>8.1f} "
                   f"{t_step / t_lu:>7.2f}", flush=True)
