@@ -3,8 +3,9 @@ threshold pivoting that keeps it, and a stability check with a pivoting fallback
 
 Every sparse system of eigenfoil (the steady Newton Jacobian, the frequency-domain matrix A0 + j w A1 + w^2 A2 of
 equation (7), the shifted pencil Q(sigma) of the eigensolver and the reduced-order models) lives on one O-grid, with
-a sparsity pattern that is the same for every Newton step, frequency and shift. The expensive, pattern-only part of a
-good LU, the fill-reducing ordering, is therefore computed once per pattern and cached here:
+a sparsity pattern that is the same for every frequency and shift (and, up to the upwind entries, every Newton step:
+core.steady.jacobian_ordering). The expensive, pattern-only part of a good LU, the fill-reducing ordering, is
+therefore computed once per pattern and cached here:
 
 * ordering: METIS nested dissection (``pymetis.nested_dissection``) of the graph of the symmetrised pattern
   ``P + P^T``, applied as a symmetric permutation ``A = M[p][:, p]``; SuperLU then factorises A with its own column
@@ -49,7 +50,7 @@ _log = logging.getLogger(__name__)
 
 
 class PivotingWarning(RuntimeWarning):
-    """The nested-dissection LU was unstable for a matrix and it was factorised again with full pivoting."""
+    """The nested-dissection LU was unstable for a matrix and it was factorised again with partial pivoting."""
 
 
 try:  # pragma: no cover - depends on the environment
