@@ -13,10 +13,12 @@ at each of omega_bar = 0, 0.5, 1, 1.5, 2, averaged over them. fill = nnz(L + U) 
 the LU and the whole per-frequency solve against "before"; max |dy|/|y|: the largest difference of c_l, c_m
 between the two, relative to the largest coefficient.
 
-Part 2, the steady solve of NACA 0012 at M 0.8, alpha 0 (``core.steady.solve_steady``, cold start: discretisation,
-grid sequencing and all LU orderings of the grids included, grid generation not) on 129x51, 257x101 and 513x201:
-median wall time of STEADY_REPEATS (one run on 513x201), Newton steps (all grids, and on the finest), c_l and the
-upper-surface shock position, and the exponent p of t ~ N^p between consecutive grids (N unknowns).
+Part 2, the steady solve of NACA 0012 at M 0.8, alpha 0 (``core.steady.solve_steady`` from a cold start:
+discretisation and grid sequencing included, grid generation not) on 129x51, 257x101 and 513x201. "first": the first
+solve on the grid in the process, with the LU orderings of all its grids (the ordering cache cleared before);
+"again": the median of STEADY_REPEATS further cold starts (the orderings cached, as for every later solve on that
+grid; not run on 513x201). Newton steps (all grids, and on the finest), c_l, the upper-surface shock position, and
+the exponent p of t ~ N^p between consecutive grids (N unknowns; from "first").
 
 BLAS is limited to one thread, as in the ``eigenfoil`` commands (core.eigenmodes.blas_threads).
 """
@@ -100,21 +102,24 @@ def response_table() -> None:
 
 def steady_table(grids) -> None:
     foil, mach, alpha = STEADY_CASE
-    print(f"\nPart 2: steady solve, {foil.upper()} M {mach} alpha {alpha}, cold start (grid sequencing); median of "
-          f"{STEADY_REPEATS} (1 on 513x201)")
-    header = (f"{'grid':>8} {'N':>7} {'seconds':>8} {'steps':>5} {'finest':>6} {'c_l':>10} {'shock x/c':>9} "
-              f"{'p':>5}")
+    print(f"\nPart 2: steady solve, {foil.upper()} M {mach} alpha {alpha}, cold start (grid sequencing); first solve "
+          f"(orderings included) and median of {STEADY_REPEATS} more (not on 513x201)")
+    header = (f"{'grid':>8} {'N':>7} {'first s':>8} {'again s':>8} {'steps':>5} {'finest':>6} {'c_l':>10} "
+              f"{'shock x/c':>9} {'p':>5}")
     print(header)
     print("-" * len(header), flush=True)
     prev = None
     for ni, nj in grids:
         grid = make_ogrid(load_airfoil(foil), ni, nj, 10.0)
-        t, sol = median_time(lambda: solve_steady(grid, mach, alpha), 1 if ni > 300 else STEADY_REPEATS)
+        sparse_lu.clear_cache()
+        t, sol = median_time(lambda: solve_steady(grid, mach, alpha), 1)
+        again = f"{median_time(lambda: solve_steady(grid, mach, alpha), STEADY_REPEATS)[0]:>8.2f}" if ni < 300 else \
+            f"{'':>8}"
         upper = [s["x"] for s in sol.shocks if s["surface"] == "upper"]
         finest = sum(1 for h in sol.history if h.grid == (ni, nj))
         n = sol.n_unknowns
         p = "" if prev is None else f"{math.log(t / prev[1]) / math.log(n / prev[0]):5.2f}"
-        print(f"{f'{ni}x{nj}':>8} {n:>7} {t:>8.2f} {sol.iterations:>5} {finest:>6} {sol.cl:>10.2e} "
+        print(f"{f'{ni}x{nj}':>8} {n:>7} {t:>8.2f} {again} {sol.iterations:>5} {finest:>6} {sol.cl:>10.2e} "
               f"{(upper[0] if upper else float('nan')):>9.4f} {p:>5}", flush=True)
         prev = (n, t)
 

@@ -18,7 +18,7 @@ therefore computed once per pattern and cached here:
   defaults), the solve repeated, and a :class:`PivotingWarning` is issued.
 
 Measured on 2 cores (single-threaded BLAS), NACA 64A010 at M 0.79, the matrix of (7) at omega_bar = 1: 129x51
-(N 6601) MMD_AT_PLUS_A 357 ms, this 84 ms; 257x101 (N 25901) 2125 ms against 386 ms. Threshold 0.1 against 1.0
+(N 6601) MMD_AT_PLUS_A 357 ms, this 84 ms; 257x101 (N 25982) 2125 ms against 386 ms. Threshold 0.1 against 1.0
 (SuperLU's default): 8 instead of 235 off-diagonal pivots, fill nnz(L+U)/nnz(M) 8.6 instead of 11.2, 30 % less time;
 ``SymmetricMode`` made no measurable difference (same pivots and fill), and a geometric nested dissection of the
 O-grid (separators two grid lines wide, as the upwind stencil reaches two nodes) gave fill 9.3 (129x51) and 11.9
@@ -38,7 +38,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["Ordering", "Factor", "PivotingWarning", "factorise", "ordering", "pattern_key",
+__all__ = ["Ordering", "Factor", "PivotingWarning", "factorise", "ordering", "pattern_key", "clear_cache",
            "DIAG_PIVOT_THRESH", "BACKWARD_ERROR_TOL"]
 
 DIAG_PIVOT_THRESH = 0.1  # SuperLU keeps the diagonal pivot unless it is below 0.1 x the largest in its column
@@ -156,6 +156,12 @@ def ordering(*matrices) -> Ordering:
         while len(_cache) > CACHE_SIZE:
             _cache.popitem(last=False)
     return order
+
+
+def clear_cache() -> None:
+    """Forget every cached ordering (benchmarks of a first solve; tests)."""
+    with _cache_lock:
+        _cache.clear()
 
 
 class Factor:
