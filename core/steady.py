@@ -197,44 +197,53 @@ def discretise(grid: OGrid) -> Discretisation:
     rows = dof.ravel()
     scatter = sp.csr_matrix((np.ones(rows.size), (rows, np.arange(4 * ne))), shape=(n + 1, 4 * ne))
 
-    # Sparsity pattern.
+    # Sparsity pattern: rows of the element's own nodes, columns of the nodes of the element and of its four
+    # candidate upstream elements. Every such entry couples nodes at most two grid lines apart, so the node-node part
+    # is built as a table by row and grid offset (di, dj) (i periodic), 25 offsets per row, without sorting the
+    # 80 ne (row, column) pairs (most of them duplicates).
     G = n
     kutta = (0 * nej + 0, (nei - 1) * nej + 0)
-    r_list, c_list = [], []
-    r_own = np.repeat(dof[:, :, None], 4, axis=2)
-    r_list.append(r_own.ravel()), c_list.append(np.repeat(dof[:, None, :], 4, axis=1).ravel())
-    for k in range(4):
-        r_list.append(r_own.ravel()), c_list.append(np.repeat(dof[nbr[:, k]][:, None, :], 4, axis=1).ravel())
+    li, lj = np.array([0, 1, 1, 0]), np.array([0, 0, 1, 1])  # grid offsets of the element's local nodes
+    di_e = (nbr // nej - ei[:, None] + 1) % nei - 1  # (ne, 4) grid offsets of the candidate upstream elements
+    dj_e = nbr % nej - ej[:, None]
+    off_own = (li[None, :] - li[:, None] + 2) * 5 + (lj[None, :] - lj[:, None] + 2)  # (a, b)
+    off_nbr = ((di_e[:, :, None, None] + li[None, None, None, :] - li[None, None, :, None] + 2) * 5
+               + dj_e[:, :, None, None] + lj[None, None, None, :] - lj[None, None, :, None] + 2)  # (ne, 4, a, b)
+    present = np.zeros((n, 25), dtype=bool)
+    present[dof[:, :, None], off_own[None]] = True
+    present[dof[:, None, :, None], off_nbr] = True
     # The Gamma column only has entries in the rows of elements that touch the cut, or whose candidate upstream
     # elements do (a dense column here would ruin the fill-in of the LU).
     near_cut = np.any(ecut != 0, axis=1) | np.any(np.any(ecut[nbr] != 0, axis=2), axis=1)
-    r_list.append(dof[near_cut].ravel()), c_list.append(np.full(4 * near_cut.sum(), G))
-    r_list.append(outer), c_list.append(np.full(outer.size, G))
-    for e in kutta:
-        r_list.append(np.full(4, G)), c_list.append(dof[e])
-    r_list.append(np.array([G])), c_list.append(np.array([G]))
-    r_all, c_all = np.concatenate(r_list), np.concatenate(c_list)
-    pattern = sp.csr_matrix((np.ones(r_all.size), (r_all, c_all)), shape=(n + 1, n + 1))
-    pattern.sum_duplicates()
-    pattern.sort_indices()
-    indptr, indices = pattern.indptr, pattern.indices
-    keys = np.repeat(np.arange(n + 1), np.diff(indptr)) * (n + 1) + indices
+    has_gam = np.zeros(n, dtype=bool)
+    has_gam[dof[near_cut].ravel()] = True
+    has_gam[outer] = True
+    node_i, node_j = np.divmod(np.arange(n), nj)
+    odi, odj = np.divmod(np.arange(25), 5)
+    cols = ((node_i[:, None] + odi[None, :] - 2) % nei) * nj + node_j[:, None] + odj[None, :] - 2
+    cols = np.concatenate([np.where(present, cols, n + 1), np.where(has_gam, G, n + 1)[:, None]], axis=1)
+    order = np.argsort(cols, axis=1, kind="stable")  # columns of each row ascending; absent (n + 1) last
+    cols_sorted = np.take_along_axis(cols, order, axis=1)
+    count = np.concatenate([present.sum(axis=1) + has_gam, [5]])  # row G: the two Kutta elements' nodes and G
+    kutta_cols = np.unique(np.concatenate([dof[e] for e in kutta] + [[G]]))
+    count[n] = kutta_cols.size
+    idx_dtype = np.int32 if 2 * count.sum() < np.iinfo(np.int32).max else np.int64
+    indptr = np.concatenate([[0], np.cumsum(count)]).astype(idx_dtype)
+    indices = np.concatenate([cols_sorted[cols_sorted <= n], kutta_cols]).astype(idx_dtype)
     nnz = indices.size
+    # position of (row, offset) in the CSR data: rank within the row plus the row start
+    table = np.empty((n, 26), dtype=np.intp)
+    np.put_along_axis(table, order, indptr[:n, None] + np.arange(26)[None, :], axis=1)
 
-    def position(r, c):
-        """Index into the CSR data of entry (r, c); position nnz is a trash slot (dropped after assembly)."""
-        r, c = np.asarray(r), np.asarray(c)
-        return np.searchsorted(keys, r * (n + 1) + c)
-
-    pos_own = position(r_own, np.repeat(dof[:, None, :], 4, axis=1))
-    pos_nbr = np.stack(
-        [position(r_own, np.repeat(dof[nbr[:, k]][:, None, :], 4, axis=1)) for k in range(4)], axis=1
-    )
-    pos_gam = np.where(~near_cut[:, None], nnz, position(dof, np.full_like(dof, G)))
-    pos_ring = position(np.repeat(ring[:, :, None], 2, axis=2), np.repeat(ring[:, None, :], 2, axis=1))
-    pos_ring_gam = position(ring, np.full_like(ring, G))
-    pos_kutta = np.stack([position(np.full(4, G), dof[e]) for e in kutta])
-    pos_kutta_gg = int(position(np.array([G]), np.array([G]))[0])
+    pos_own = table[dof[:, :, None], off_own[None]]
+    pos_nbr = table[dof[:, None, :, None], off_nbr]
+    gam_pos = np.where(has_gam, indptr[1:n + 1] - 1, nnz).astype(np.intp)  # Gamma: the last column of a row
+    pos_gam = np.where(~near_cut[:, None], nnz, gam_pos[dof])
+    ring_off = (np.array([[0, 1], [-1, 0]]) + 2) * 5 + 2  # edge nodes: same j, consecutive i
+    pos_ring = table[ring[:, :, None], ring_off[None]]
+    pos_ring_gam = gam_pos[ring]
+    pos_kutta = np.stack([indptr[n] + np.searchsorted(kutta_cols, dof[e]) for e in kutta]).astype(np.intp)
+    pos_kutta_gg = int(nnz - 1)
 
     return Discretisation(
         grid=grid, n=n, dof=dof, cut=ecut, xe=xe, ye=ye, b_c=b_c, stiff=stiff, nbr=nbr, t_xi=txi, t_eta=teta,
@@ -507,7 +516,8 @@ def _unphysical_mach(disc, U, flow) -> float | None:
 # Grid sequencing: solve on every other node first.
 
 SEQUENCE_MIN_GRID = (33, 9)  # the coarsest grid of a sequence has at least this many nodes (around, outward)
-SEQUENCE_TOL = 1e-6  # scaled residual to which the coarser grids of a sequence are solved
+SEQUENCE_TOL = 1e-5  # scaled residual to which the coarser grids of a sequence are solved (1e-6: one step more per
+# coarser grid, the same steps on the finest; 1e-4: one step more on the finest; NACA 0012, M 0.8, alpha 0, 257x101)
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,7 @@
 """Steady full-potential solver against independent references (../shared/notes/validation.md)."""
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 from core import steady
 from core.geometry import load_airfoil
@@ -196,3 +197,37 @@ def test_vacuum_state_is_not_a_solution(naca0012):
         steady.solve_steady(g, 0.95, 0.0)
     with pytest.raises(steady.ConvergenceError, match="unphysical"):
         steady.solve_steady(make_ogrid(naca0012, 129, 51), 0.9, 1.0)  # Newton runs away to local Mach ~ 180
+
+
+@pytest.mark.parametrize("shape", [(33, 9), (65, 26), (33, 14)])
+def test_jacobian_pattern_and_positions_match_a_direct_construction(naca0012, shape):
+    """discretise builds the pattern from a table of grid offsets; here it is rebuilt from every (row, column) pair
+    of element and candidate upstream element, the Gamma column and the Kutta row, and searched (33x14: the
+    every-other-node grid of 65x26 a grid sequence uses, nj - 1 odd)."""
+    g = make_ogrid(naca0012, *shape) if shape != (33, 14) else steady.coarse_level(
+        steady.discretise(make_ogrid(naca0012, 65, 26))).disc.grid
+    d = steady.discretise(g)
+    n, G, dof, nbr = d.n, d.n, d.dof, d.nbr
+    near_cut = np.any(d.cut != 0, axis=1) | np.any(np.any(d.cut[nbr] != 0, axis=2), axis=1)
+    r = [np.repeat(dof[:, :, None], 4, 2).ravel()] * 5 + [dof[near_cut].ravel(), d.grid.node_ids[:, -1],
+                                                          np.full(9, G)]
+    c = [np.repeat(dof[:, None, :], 4, 1).ravel()] + [np.repeat(dof[nbr[:, k]][:, None, :], 4, 1).ravel()
+                                                      for k in range(4)]
+    c += [np.full(4 * near_cut.sum(), G), np.full(g.ni, G), np.r_[dof[d.kutta_elems[0]], dof[d.kutta_elems[1]], G]]
+    P = sp.csr_matrix((np.ones(np.concatenate(r).size), (np.concatenate(r), np.concatenate(c))), shape=(n + 1, n + 1))
+    P.sum_duplicates()
+    P.sort_indices()
+    np.testing.assert_array_equal(d.indptr, P.indptr)
+    np.testing.assert_array_equal(d.indices, P.indices)
+    keys = np.repeat(np.arange(n + 1), np.diff(P.indptr)) * (n + 1) + P.indices
+    pos = lambda rr, cc: np.searchsorted(keys, np.asarray(rr) * (n + 1) + np.asarray(cc))  # noqa: E731
+    np.testing.assert_array_equal(d.pos_own, pos(np.repeat(dof[:, :, None], 4, 2), np.repeat(dof[:, None, :], 4, 1)))
+    for k in range(4):
+        np.testing.assert_array_equal(d.pos_nbr[:, k], pos(np.repeat(dof[:, :, None], 4, 2),
+                                                           np.repeat(dof[nbr[:, k]][:, None, :], 4, 1)))
+    np.testing.assert_array_equal(d.pos_gam[near_cut], pos(dof[near_cut], np.full_like(dof[near_cut], G)))
+    ring = np.stack([d.grid.node_ids[:-1, -1], d.grid.node_ids[1:, -1]], 1)
+    np.testing.assert_array_equal(d.pos_ring, pos(np.repeat(ring[:, :, None], 2, 2), np.repeat(ring[:, None, :], 2, 1)))
+    np.testing.assert_array_equal(d.pos_ring_gam, pos(ring, np.full_like(ring, G)))
+    np.testing.assert_array_equal(d.pos_kutta, np.stack([pos(np.full(4, G), dof[e]) for e in d.kutta_elems]))
+    assert d.pos_kutta_gg == pos([G], [G])[0]
