@@ -224,9 +224,8 @@ def discretise(grid: OGrid) -> Discretisation:
     cols = np.concatenate([np.where(present, cols, n + 1), np.where(has_gam, G, n + 1)[:, None]], axis=1)
     order = np.argsort(cols, axis=1, kind="stable")  # columns of each row ascending; absent (n + 1) last
     cols_sorted = np.take_along_axis(cols, order, axis=1)
-    count = np.concatenate([present.sum(axis=1) + has_gam, [5]])  # row G: the two Kutta elements' nodes and G
-    kutta_cols = np.unique(np.concatenate([dof[e] for e in kutta] + [[G]]))
-    count[n] = kutta_cols.size
+    kutta_cols = np.unique(np.concatenate([dof[e] for e in kutta] + [[G]]))  # row G: the Kutta elements' nodes, G
+    count = np.concatenate([present.sum(axis=1) + has_gam, [kutta_cols.size]])
     idx_dtype = np.int32 if 2 * count.sum() < np.iinfo(np.int32).max else np.int64
     indptr = np.concatenate([[0], np.cumsum(count)]).astype(idx_dtype)
     indices = np.concatenate([cols_sorted[cols_sorted <= n], kutta_cols]).astype(idx_dtype)
@@ -532,7 +531,7 @@ class CoarseLevel:
 
 def coarse_level(disc: Discretisation) -> CoarseLevel | None:
     """The coarser grid of ``disc``'s grid for grid sequencing (kept in ``disc.cache``), or None when it would have
-    fewer nodes than SEQUENCE_MIN_GRID or the number of intervals around is not even.
+    fewer nodes than SEQUENCE_MIN_GRID or an odd number of intervals around (ni - 1 not a multiple of 4).
 
     The coarse grid is a subset of the fine grid's nodes rather than ``make_ogrid`` of the coarser size: make_ogrid's
     grids are not nested (the wall points are, but the wall normals and the radial stretching differ; 257x101 against
@@ -542,9 +541,9 @@ def coarse_level(disc: Discretisation) -> CoarseLevel | None:
     g = disc.grid
     ni, nj = g.shape
     level = None
-    if (ni - 1) % 4 == 0 and (ni - 1) // 2 + 1 >= SEQUENCE_MIN_GRID[0] and (nj + 1) // 2 + 1 >= SEQUENCE_MIN_GRID[1]:
-        i = np.arange(0, ni, 2)
-        j = np.unique(np.r_[np.arange(0, nj, 2), nj - 1])
+    i = np.arange(0, ni, 2)
+    j = np.unique(np.r_[np.arange(0, nj, 2), nj - 1])
+    if (ni - 1) % 4 == 0 and i.size >= SEQUENCE_MIN_GRID[0] and j.size >= SEQUENCE_MIN_GRID[1]:
         cg = OGrid(x=g.x[np.ix_(i, j)], y=g.y[np.ix_(i, j)], t=g.t[i], radius=g.radius, airfoil=g.airfoil)
         level = CoarseLevel(discretise(cg), i, j)
     disc.cache["coarse"] = level
