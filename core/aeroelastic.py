@@ -36,8 +36,14 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import linear_sum_assignment
 
-from .typical_section import (TypicalSection, VgResult, qhat_from_coefficients, transfer_pitch_axis, vg_flutter,
-                              vg_flutter_refined)
+from .typical_section import (
+    TypicalSection,
+    VgResult,
+    qhat_from_coefficients,
+    transfer_pitch_axis,
+    vg_flutter,
+    vg_flutter_refined,
+)
 from .unsteady import frequency_response
 
 __all__ = ["AeroelasticModel", "RootLocus", "FlutterPoint", "aeroelastic_model", "root_locus", "find_flutter",

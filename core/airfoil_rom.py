@@ -33,9 +33,24 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .conventions import MOTIONS, OUTPUTS, ROM_METHODS, rom_method
-from .eigenmodes import Box, Circle, Count, PencilFactor, Spectrum, box, circle, count, eigenmodes
+from .eigenmodes import (
+    Box,
+    Circle,
+    Count,
+    PencilFactor,
+    Spectrum,
+    box,
+    circle,
+    count,
+    eigenmodes,
+)
 from .reductors import FrequencyModel, arnoldi_rom, eigenmode_rom, error_factor
-from .unsteady import FrequencyResponse, LinearOperators, check_frequencies, frequency_response
+from .unsteady import (
+    FrequencyResponse,
+    LinearOperators,
+    check_frequencies,
+    frequency_response,
+)
 
 __all__ = ["MOTIONS", "OUTPUTS", "METHODS", "AeroROM", "RomResponse", "ROMWarning", "KrylovWarning",
            "ValidityWarning", "spectrum", "arnoldi", "eigen", "build", "parse_region", "DEFAULT_SHIFT",

@@ -36,8 +36,9 @@ from .airfoil_rom import DEFAULT_STATES
 from .eigenmodes import blas_threads
 from .files import atomic_write
 from .flutter_case import check_shift_or_auto, resolve_section, run_case
+from .full_potential import check_condition
 from .geometry import Airfoil, load_airfoil
-from .steady import ConvergenceError, check_condition
+from .steady import ConvergenceError
 from .typical_section import TypicalSection
 
 __all__ = ["BoundarySpec", "COLUMNS", "CASE_COLUMNS", "compute_point", "read_rows", "run_boundary", "parse_mach",

@@ -24,11 +24,24 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import airfoil_rom
-from .aeroelastic import AeroelasticModel, FlutterPoint, RootLocus, aeroelastic_model, root_locus, u_bar_grid
-from .airfoil_rom import DEFAULT_SHIFT, DEFAULT_STATES, check_shift, check_states  # one place for ROM defaults
+from .aeroelastic import (
+    AeroelasticModel,
+    FlutterPoint,
+    RootLocus,
+    aeroelastic_model,
+    root_locus,
+    u_bar_grid,
+)
+from .airfoil_rom import (  # one place for ROM defaults
+    DEFAULT_SHIFT,
+    DEFAULT_STATES,
+    check_shift,
+    check_states,
+)
+from .full_potential import check_condition
 from .geometry import Airfoil, load_airfoil
 from .grid import make_ogrid, parse_grid
-from .steady import check_condition, solve_steady
+from .steady import solve_steady
 from .typical_section import PRESETS, TypicalSection
 from .unsteady import linearise
 

@@ -48,14 +48,14 @@ from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
-from . import elements
+from . import elements, sparse_lu
 from .conventions import MOTIONS
 from .eigenmodes import QuadraticPencil
 from .far_field import FarField, WakeSheet, edge_residual, far_field, wake_sheet
+from .full_potential import switch
 from .grid import blending
-from .steady import SteadyFlow, switch
+from .steady import SteadyFlow
 
 __all__ = [
     "MOTIONS", "Motion", "UnsteadySystem", "LinearOperators", "FrequencyResponse", "linearise",
@@ -349,6 +349,11 @@ class LinearOperators:
         """A0 + j omega A1 + omega^2 A2 = Q(j omega) at the reduced frequency omega, complex CSC."""
         return (self.A0 + (1j * omega) * self.A1 + omega**2 * self.A2).tocsc()
 
+    def ordering(self) -> sparse_lu.Ordering:
+        """The LU ordering of (7) at every frequency: nested dissection of the union pattern of A0, A1, A2 (cached
+        in core.sparse_lu, computed once per pattern)."""
+        return sparse_lu.ordering(self.A0, self.A1, self.A2)
+
     def rhs(self, motion: str, omega: float) -> np.ndarray:
         """Right-hand side b0 + j omega b1 + omega^2 b2 of (7) for a unit motion at the reduced frequency omega."""
         b0, b1, b2 = self.b[motion]
@@ -581,8 +586,9 @@ def frequency_response(ops: LinearOperators, omega, motions=MOTIONS, keep_states
     t0 = time.perf_counter()
     out = {m: np.zeros((w.size, 2), complex) for m in motions}
     states = {m: np.zeros((w.size, ops.size), complex) for m in motions} if keep_states else None
+    order = ops.ordering()
     for k, om in enumerate(w):
-        lu = spla.splu(ops.matrix(om), permc_spec="MMD_AT_PLUS_A")
+        lu = sparse_lu.factorise(ops.matrix(om), order)
         for m in motions:
             v = lu.solve(ops.rhs(m, om))
             out[m][k] = ops.loads(m, om, v)
@@ -616,7 +622,7 @@ def unsteady_solution(ops: LinearOperators, motion: str, omega: float) -> Unstea
     """Direct solution of (7) for one unit motion at one reduced frequency: potential, surface Cp, c_l and c_m."""
     Motion(motion)
     om = float(check_frequencies(omega)[0])
-    v = spla.splu(ops.matrix(om), permc_spec="MMD_AT_PLUS_A").solve(ops.rhs(motion, om))
+    v = sparse_lu.factorise(ops.matrix(om), ops.ordering()).solve(ops.rhs(motion, om))
     sys = ops.system
     g = sys.disc.grid
     X = (g.x.astype(complex), g.y.astype(complex))

@@ -24,7 +24,6 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
-
 from eigenfoil.core import aeroelastic as ae
 from eigenfoil.core import airfoil_rom
 from eigenfoil.core.conventions import MOTIONS, ROM_NAMES, rom_method

@@ -26,7 +26,6 @@ from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
-
 from eigenfoil.core.aeroelastic import root_locus
 from eigenfoil.core.conventions import MOTIONS
 from eigenfoil.core.eigenmodes import blas_threads
@@ -34,13 +33,39 @@ from eigenfoil.core.files import atomic_write
 from eigenfoil.core.steady import ConvergenceError
 
 from . import recording as R
-from .analysis import (METHODS, MODE_OFFSET, PREFETCH_STATES, VIEW_RADIUS, Analysis, CaseSpec, ModelView, RomSpec,
-                       branch_state, section_for, u_bar_grid)
+from .analysis import (
+    METHODS,
+    MODE_OFFSET,
+    PREFETCH_STATES,
+    VIEW_RADIUS,
+    Analysis,
+    CaseSpec,
+    ModelView,
+    RomSpec,
+    branch_state,
+    section_for,
+    u_bar_grid,
+)
 from .background import LatestWins
 from .blueprint import case_blueprint
-from .figures import Figure, eigenvalue_figure, json_default, locus_figure, response_figure
-from .scene import (airfoil_mesh, airfoil_pose, diverging_colours, grid_mesh, grid_segments,
-                    mach_colours, mach_gradient_css, mach_range, unlit_glb)
+from .figures import (
+    Figure,
+    eigenvalue_figure,
+    json_default,
+    locus_figure,
+    response_figure,
+)
+from .scene import (
+    airfoil_mesh,
+    airfoil_pose,
+    diverging_colours,
+    grid_mesh,
+    grid_segments,
+    mach_colours,
+    mach_gradient_css,
+    mach_range,
+    unlit_glb,
+)
 
 log = logging.getLogger("eigenfoil.explorer")
 

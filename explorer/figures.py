@@ -6,7 +6,6 @@ import json
 import math
 
 import numpy as np
-
 from eigenfoil.core.conventions import MOTIONS
 
 from .analysis import OMEGA_MAX, Analysis, ModelView

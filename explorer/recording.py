@@ -66,19 +66,25 @@ import shutil
 import subprocess
 import tempfile
 import time
-from importlib.metadata import PackageNotFoundError, version as distribution_version
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as distribution_version
 from pathlib import Path
 
 import numpy as np
 import scipy
-
 from eigenfoil.core.conventions import MOTIONS
 from eigenfoil.core.eigenmodes import Box, Circle
 from eigenfoil.core.files import atomic_write
 
 from .rerun_plots import log_plot, nice_ticks
-from .scene import (diverging_colours, grid_triangles, grid_vertices, mach_colours, mach_range,
-                    sequential_colours)
+from .scene import (
+    diverging_colours,
+    grid_triangles,
+    grid_vertices,
+    mach_colours,
+    mach_range,
+    sequential_colours,
+)
 
 APP_ID = "eigenfoil"
 

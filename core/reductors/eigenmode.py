@@ -42,7 +42,15 @@ from typing import Sequence
 
 import numpy as np
 
-from ..eigenmodes import Box, Circle, PencilFactor, QuadraticPencil, Spectrum, as_pencil, eigenmodes
+from ..eigenmodes import (
+    Box,
+    Circle,
+    PencilFactor,
+    QuadraticPencil,
+    Spectrum,
+    as_pencil,
+    eigenmodes,
+)
 from .model import FrequencyModel, as_feedthrough, as_rhs, output_map
 
 __all__ = ["eigenmode_rom", "neglected_mode_bound", "error_factor"]

@@ -6,6 +6,12 @@
 * :mod:`.flat_plate`   -- the compressible flat plate (Possio's integral equation, Glauert-series collocation).
 * :mod:`.flat_plate_flutter` -- typical-section V-g flutter (Isogai case A) with those aerodynamics.
 """
-from .classical import COEFFICIENTS, interpolate_coefficients, possio_m05, theodorsen, theodorsen_coefficients
+from .classical import (
+    COEFFICIENTS,
+    interpolate_coefficients,
+    possio_m05,
+    theodorsen,
+    theodorsen_coefficients,
+)
 
 __all__ = ["COEFFICIENTS", "theodorsen", "theodorsen_coefficients", "possio_m05", "interpolate_coefficients"]

@@ -14,8 +14,19 @@ import sys
 from typing import Sequence, TextIO
 
 from . import boundary, eigen, explore, flutter, record, response, steady, view
-from .common import (EXIT_INTERRUPTED, EXIT_NO_CONVERGENCE, EXIT_OK, EXIT_USAGE, PROG, InputError, NoConvergence,
-                     Parser, one_line, parse_omega, version)
+from .common import (
+    EXIT_INTERRUPTED,
+    EXIT_NO_CONVERGENCE,
+    EXIT_OK,
+    EXIT_USAGE,
+    PROG,
+    InputError,
+    NoConvergence,
+    Parser,
+    one_line,
+    parse_omega,
+    version,
+)
 
 __all__ = ["main", "build_parser", "parse_omega"]
 

@@ -18,14 +18,30 @@ import time
 from pathlib import Path
 from typing import TextIO
 
-from eigenfoil.core.flutter_boundary import BoundarySpec, SchedulerError, dip, parse_mach, run_boundary
+from eigenfoil.core.flutter_boundary import (
+    BoundarySpec,
+    SchedulerError,
+    dip,
+    parse_mach,
+    run_boundary,
+)
+from eigenfoil.core.full_potential import check_condition
 from eigenfoil.core.geometry import AirfoilError
 from eigenfoil.core.grid import GridError, make_ogrid, parse_grid
-from eigenfoil.core.steady import check_condition
 
-from .common import (InputError, MAX_RADIUS, add_rom_arguments, add_structure_arguments, airfoil, emit, finite,
-                     isatty, one_line, rom_options, typical_section)
-
+from .common import (
+    MAX_RADIUS,
+    InputError,
+    add_rom_arguments,
+    add_structure_arguments,
+    airfoil,
+    emit,
+    finite,
+    isatty,
+    one_line,
+    rom_options,
+    typical_section,
+)
 
 SCHEDULER_ENV = "EIGENFOIL_SCHEDULER"
 

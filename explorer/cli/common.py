@@ -21,18 +21,25 @@ import signal
 import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
-from importlib.metadata import PackageNotFoundError, version as distribution_version
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as distribution_version
 from typing import Callable, TextIO
 
 import numpy as np
-
-from eigenfoil.core.airfoil_rom import DEFAULT_STATES, ROMWarning, parse_region as make_region
+from eigenfoil.core.airfoil_rom import DEFAULT_STATES, ROMWarning
+from eigenfoil.core.airfoil_rom import parse_region as make_region
 from eigenfoil.core.files import atomic_write
+from eigenfoil.core.full_potential import check_condition
 from eigenfoil.core.geometry import AirfoilError, load_airfoil
 from eigenfoil.core.grid import GridError, make_ogrid, parse_grid
-from eigenfoil.core.steady import ConvergenceError, SteadyFlow, check_condition, solve_steady
+from eigenfoil.core.steady import ConvergenceError, SteadyFlow, solve_steady
 from eigenfoil.core.typical_section import PRESETS
-from eigenfoil.core.unsteady import LinearOperators, Motion, check_frequencies, linearise
+from eigenfoil.core.unsteady import (
+    LinearOperators,
+    Motion,
+    check_frequencies,
+    linearise,
+)
 
 __all__ = ["PROG", "EXIT_OK", "EXIT_USAGE", "EXIT_NO_CONVERGENCE", "EXIT_INTERRUPTED", "InputError", "NoConvergence",
            "Parser", "atomic_write", "version", "add_case_arguments", "finite", "one_line", "FlowCase",
@@ -40,7 +47,7 @@ __all__ = ["PROG", "EXIT_OK", "EXIT_USAGE", "EXIT_NO_CONVERGENCE", "EXIT_INTERRU
            "solve", "airfoil", "isatty", "complex_pair", "solve_and_linearise", "emit", "numbers",
            "parse_shift", "parse_region", "add_region_arguments", "add_shift_argument", "warnings_to",
            "add_structure_arguments", "add_rom_arguments", "typical_section", "rom_options",
-           "no_convergence", "structure_json", "sigterm_as_interrupt", "say", "format_linearised_case",
+           "no_convergence", "convergence_hint", "structure_json", "sigterm_as_interrupt", "say", "format_linearised_case",
            "add_port_arguments", "DEFAULT_WEB_PORT", "DEFAULT_GRPC_PORT"]
 
 PROG = "eigenfoil"
@@ -329,8 +336,15 @@ def no_convergence(case: FlowCase, exc: ConvergenceError) -> NoConvergence:
     steps = len(exc.history)
     return NoConvergence(
         f"Newton's method did not converge for {case.describe()}: last scaled residual {exc.residual:.3e} "
-        f"after {steps} Newton step{'' if steps == 1 else 's'}; try a finer --grid (e.g. 257x101), a lower "
-        "--mach, a smaller --alpha or a larger --max-iter")
+        f"after {steps} Newton step{'' if steps == 1 else 's'}; {convergence_hint(exc)}")
+
+
+def convergence_hint(exc: ConvergenceError) -> str:
+    """What to try after a ConvergenceError, in command-line options: the coarser grid of the grid sequence if it
+    converged (a grid of that size has a solution), the flow conditions, the cap on Newton steps."""
+    g = getattr(exc, "converged_grid", None)
+    coarser = f"--grid {g[0]}x{g[1]} (the grid of every other node converged), " if g is not None else ""
+    return f"try {coarser}a lower --mach, a smaller --alpha or a larger --max-iter"
 
 
 def airfoil(spec: str):

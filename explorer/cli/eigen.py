@@ -22,10 +22,21 @@ import math
 from eigenfoil.core import airfoil_rom
 from eigenfoil.core.eigenmodes import Box, Circle, blas_threads
 
-from .common import (add_case_arguments, add_region_arguments, add_shift_argument, emit, flow_case,
-                     format_linearised_case, num, parse_region, parse_shift, plain,
-                     progress_line, solve_and_linearise, warnings_to)
-
+from .common import (
+    add_case_arguments,
+    add_region_arguments,
+    add_shift_argument,
+    emit,
+    flow_case,
+    format_linearised_case,
+    num,
+    parse_region,
+    parse_shift,
+    plain,
+    progress_line,
+    solve_and_linearise,
+    warnings_to,
+)
 
 NAME = "eigen"
 HELP = "eigenvalues of the linearised unsteady flow in a region of the complex plane"

@@ -17,14 +17,13 @@ import threading
 from typing import TextIO
 
 from eigenfoil.core.conventions import ROM_ALIASES, ROM_METHODS
+from eigenfoil.core.full_potential import check_condition
 from eigenfoil.core.geometry import AirfoilError
 from eigenfoil.core.grid import GridError, parse_grid
-from eigenfoil.core.steady import check_condition
 
 from ..analysis import CaseSpec, RomSpec, section_for
 from ..app import Explorer
 from .common import InputError, airfoil, one_line
-
 
 NAME = "explore"
 HELP = "serve the browser explorer of a case (viser): live ROM, root locus and flutter"

@@ -19,17 +19,31 @@ import time
 from typing import TextIO
 
 import numpy as np
-
-from eigenfoil.core.aeroelastic import rom_error_near_flutter, u_bar_grid, vg_from_direct
+from eigenfoil.core.aeroelastic import (
+    rom_error_near_flutter,
+    u_bar_grid,
+    vg_from_direct,
+)
 from eigenfoil.core.eigenmodes import blas_threads
 from eigenfoil.core.flutter_case import run_case
 from eigenfoil.core.steady import ConvergenceError
 from eigenfoil.core.unsteady import linearise
 
-from .common import (InputError, add_case_arguments, add_rom_arguments, add_structure_arguments, emit, flow_case,
-                     no_convergence, parse_omega, progress_line, rom_options, solve,
-                     structure_json, typical_section)
-
+from .common import (
+    InputError,
+    add_case_arguments,
+    add_rom_arguments,
+    add_structure_arguments,
+    emit,
+    flow_case,
+    no_convergence,
+    parse_omega,
+    progress_line,
+    rom_options,
+    solve,
+    structure_json,
+    typical_section,
+)
 
 NAME = "flutter"
 HELP = "flutter point of a typical section (root locus of the Arnoldi-Ritz model, or V-g)"

@@ -24,22 +24,36 @@ import time
 from typing import TextIO
 
 import numpy as np
-
 from eigenfoil.core import airfoil_rom
 from eigenfoil.core.aeroelastic import u_bar_grid
 from eigenfoil.core.eigenmodes import blas_threads, circle, eigenmodes
 from eigenfoil.core.flutter_boundary import BoundarySpec, parse_mach, shift_text
 from eigenfoil.core.flutter_case import DEFAULT_SHIFT, run_case
-from eigenfoil.core.steady import ConvergenceError, check_condition
+from eigenfoil.core.full_potential import check_condition
+from eigenfoil.core.steady import ConvergenceError
 from eigenfoil.core.unsteady import frequency_response
 
 from .. import recording as R
 from ..blueprint import boundary_blueprint, bounds_of, case_blueprint
 from ..viewer import ViewerError, WebViewer
-from .common import (EXIT_OK, InputError, add_port_arguments, add_region_arguments, add_rom_arguments,
-                     add_structure_arguments, flow_case, no_convergence, one_line, parse_omega, parse_region,
-                     parse_shift, rom_options, say, sigterm_as_interrupt, typical_section)
-
+from .common import (
+    EXIT_OK,
+    InputError,
+    add_port_arguments,
+    add_region_arguments,
+    add_rom_arguments,
+    add_structure_arguments,
+    flow_case,
+    no_convergence,
+    one_line,
+    parse_omega,
+    parse_region,
+    parse_shift,
+    rom_options,
+    say,
+    sigterm_as_interrupt,
+    typical_section,
+)
 
 DEFAULT_CIRCLE = (0.0, 0.5, 0.8)  # ROM1 of the paper: the eigenvalues within 0.8 of 0.5j
 

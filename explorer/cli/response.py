@@ -27,11 +27,29 @@ from eigenfoil.core.eigenmodes import blas_threads
 from eigenfoil.core.reductors import model_bytes
 from eigenfoil.core.unsteady import frequency_response
 
-from .common import (InputError, MAX_CORRECTIONS, MAX_STATES, add_case_arguments, add_region_arguments,
-                     add_shift_argument, atomic_write, check_motion, complex_pair, emit,
-                     flow_case, format_linearised_case, num, parse_omega, parse_region,
-                     parse_shift, plain, progress_line, solve_and_linearise, version, warnings_to)
-
+from .common import (
+    MAX_CORRECTIONS,
+    MAX_STATES,
+    InputError,
+    add_case_arguments,
+    add_region_arguments,
+    add_shift_argument,
+    atomic_write,
+    check_motion,
+    complex_pair,
+    emit,
+    flow_case,
+    format_linearised_case,
+    num,
+    parse_omega,
+    parse_region,
+    parse_shift,
+    plain,
+    progress_line,
+    solve_and_linearise,
+    version,
+    warnings_to,
+)
 
 NAME = "response"
 HELP = "unsteady frequency response c_l(omega), c_m(omega) to plunge or pitch"

@@ -7,8 +7,15 @@ from __future__ import annotations
 import argparse
 from typing import TextIO
 
-from .common import (add_case_arguments, emit, flow_case, num, plain, progress_line, solve)
-
+from .common import (
+    add_case_arguments,
+    emit,
+    flow_case,
+    num,
+    plain,
+    progress_line,
+    solve,
+)
 
 NAME = "steady"
 HELP = "steady transonic full-potential flow: c_l, c_d, c_m, shocks"

@@ -9,8 +9,6 @@ from typing import TextIO
 from ..viewer import ViewerError, WebViewer, check_rrd_file
 from .common import EXIT_OK, InputError, add_port_arguments, say, sigterm_as_interrupt
 
-
-
 NAME = "view"
 HELP = "serve the Rerun web viewer for an .rrd file on 127.0.0.1"
 DESCRIPTION = """Serve the Rerun web viewer (the rerun CLI shipped with rerun-sdk, offline) for a recording,
