@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
-import time
 
 import numpy as np
 import scipy.sparse.linalg as spla
@@ -38,6 +37,7 @@ from eigenfoil.core.geometry import load_airfoil
 from eigenfoil.core.grid import make_ogrid
 from eigenfoil.core.steady import solve_steady
 from eigenfoil.core.unsteady import MOTIONS, linearise
+from timing import median_time, print_header  # benchmarks/timing.py, beside this script
 
 RESPONSE_CASE = ("naca64a010", 0.79, 0.0)
 RESPONSE_GRIDS = [(129, 51), (257, 101)]
@@ -48,22 +48,12 @@ STEADY_GRIDS = [(129, 51), (257, 101), (513, 201)]
 STEADY_REPEATS = 3
 
 
-def median_time(fn, repeats: int = REPEATS):
-    """Median wall time of ``repeats`` calls of fn, and the last call's value."""
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        value = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), value
-
-
 def per_frequency(ops, w: float, factorise) -> dict:
     """Median times (s) of the parts of one direct solve at w, both motions, with the LU ``factorise(K)``."""
-    t_matrix, K = median_time(lambda: ops.matrix(w))
-    t_lu, lu = median_time(lambda: factorise(K))
-    t_solve, v = median_time(lambda: {m: lu.solve(ops.rhs(m, w)) for m in MOTIONS})
-    t_loads, y = median_time(lambda: {m: ops.loads(m, w, v[m]) for m in MOTIONS})
+    t_matrix, K = median_time(lambda: ops.matrix(w), REPEATS)
+    t_lu, lu = median_time(lambda: factorise(K), REPEATS)
+    t_solve, v = median_time(lambda: {m: lu.solve(ops.rhs(m, w)) for m in MOTIONS}, REPEATS)
+    t_loads, y = median_time(lambda: {m: ops.loads(m, w, v[m]) for m in MOTIONS}, REPEATS)
     nnz = lu.nnz if hasattr(lu, "nnz") else lu.L.nnz + lu.U.nnz
     return {"matrix": t_matrix, "lu": t_lu, "solve": t_solve, "loads": t_loads, "fill": nnz / K.nnz,
             "total": t_matrix + t_lu + t_solve + t_loads, "y": np.array([y[m] for m in MOTIONS])}
@@ -71,12 +61,9 @@ def per_frequency(ops, w: float, factorise) -> dict:
 
 def response_table() -> None:
     foil, mach, alpha = RESPONSE_CASE
-    print(f"Part 1: direct response per frequency, {foil.upper()} M {mach} alpha {alpha}, both motions; mean over "
-          f"omega_bar = {', '.join(f'{w:g}' for w in SPLIT)} of medians of {REPEATS}; times in ms")
-    header = (f"{'grid':>8} {'N':>6} {'LU':<7} {'fill':>5} {'mat':>6} {'LU':>7} {'solve':>6} {'loads':>6} "
-              f"{'total':>7} {'order':>6} {'LU/bef':>6} {'tot/bef':>7} {'max |dy|/|y|':>12}")
-    print(header)
-    print("-" * len(header), flush=True)
+    print_header(f"Part 1: direct response per frequency, {foil.upper()} M {mach} alpha {alpha}, both motions; mean "
+                 f"over omega_bar = {', '.join(f'{w:g}' for w in SPLIT)} of medians of {REPEATS}; times in ms",
+                 "grid:8 N:6 LU:-7 fill:5 mat:6 LU:7 solve:6 loads:6 total:7 order:6 LU/bef:6 tot/bef:7 max~|dy|/|y|:12")
     for ni, nj in RESPONSE_GRIDS:
         flow = solve_steady(make_ogrid(load_airfoil(foil), ni, nj, 10.0), mach, alpha)
         ops = linearise(flow)
@@ -102,12 +89,9 @@ def response_table() -> None:
 
 def steady_table(grids) -> None:
     foil, mach, alpha = STEADY_CASE
-    print(f"\nPart 2: steady solve, {foil.upper()} M {mach} alpha {alpha}, cold start (grid sequencing); first solve "
-          f"(orderings included) and median of {STEADY_REPEATS} more (not on 513x201)")
-    header = (f"{'grid':>8} {'N':>7} {'first s':>8} {'again s':>8} {'steps':>5} {'finest':>6} {'c_l':>10} "
-              f"{'shock x/c':>9} {'p':>5}")
-    print(header)
-    print("-" * len(header), flush=True)
+    title = (f"\nPart 2: steady solve, {foil.upper()} M {mach} alpha {alpha}, cold start (grid sequencing); first "
+             f"solve (orderings included) and median of {STEADY_REPEATS} more (not on 513x201)")
+    print_header(title, "grid:8 N:7 first~s:8 again~s:8 steps:5 finest:6 c_l:10 shock~x/c:9 p:5")
     prev = None
     for ni, nj in grids:
         grid = make_ogrid(load_airfoil(foil), ni, nj, 10.0)

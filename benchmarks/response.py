@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import time
 from contextlib import nullcontext
 
 import numpy as np
@@ -36,6 +35,7 @@ from eigenfoil.core.geometry import load_airfoil
 from eigenfoil.core.grid import make_ogrid
 from eigenfoil.core.steady import solve_steady
 from eigenfoil.core.unsteady import MOTIONS, frequency_response, linearise
+from timing import median_time  # benchmarks/timing.py, beside this script
 
 CASES = [("subsonic", 0.5, 0.0), ("transonic", 0.8, 0.0)]
 GRIDS = [(129, 51), (257, 101)]
@@ -43,16 +43,6 @@ SPLIT = np.linspace(0.0, 2.0, 5)  # the frequencies of the per-frequency split (
 SWEEP = np.linspace(0.0, 2.0, 41)
 REPEATS = 3  # per-frequency parts, at each frequency of SPLIT
 SWEEP_REPEATS = 3  # steady solve, linearise, sweep
-
-
-def median_time(fn, repeats: int) -> tuple[float, object]:
-    """Median wall time of ``repeats`` calls of fn, and the last call's value."""
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        value = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), value
 
 
 def per_frequency(ops, w: float) -> dict:

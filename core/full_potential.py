@@ -122,15 +122,8 @@ class Discretisation:
         """Size n + 1 of U (Phi at the distinct nodes, then Gamma)."""
         return self.n + 1
 
-    @property
-    def ne(self) -> int:
-        """Number of elements."""
-        return self.dof.shape[0]
-
-    @property
-    def nnz(self) -> int:
-        """Number of stored entries of the Jacobian pattern."""
-        return self.indices.size
+    ne = property(lambda self: self.dof.shape[0], doc="Number of elements.")
+    nnz = property(lambda self: self.indices.size, doc="Number of stored entries of the Jacobian pattern.")
 
     def element_values(self, U: np.ndarray) -> np.ndarray:
         """Phi at the four nodes of every element, the cut jump included: (ne, 4)."""

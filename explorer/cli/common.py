@@ -28,7 +28,6 @@ from typing import Callable, TextIO
 import numpy as np
 from eigenfoil.core.airfoil_rom import DEFAULT_STATES, ROMWarning
 from eigenfoil.core.airfoil_rom import parse_region as make_region
-from eigenfoil.core.files import atomic_write
 from eigenfoil.core.full_potential import check_condition
 from eigenfoil.core.geometry import AirfoilError, load_airfoil
 from eigenfoil.core.grid import GridError, make_ogrid, parse_grid
@@ -40,15 +39,6 @@ from eigenfoil.core.unsteady import (
     check_frequencies,
     linearise,
 )
-
-__all__ = ["PROG", "EXIT_OK", "EXIT_USAGE", "EXIT_NO_CONVERGENCE", "EXIT_INTERRUPTED", "InputError", "NoConvergence",
-           "Parser", "atomic_write", "version", "add_case_arguments", "finite", "one_line", "FlowCase",
-           "flow_case", "check_motion", "parse_omega", "plain", "num", "Progress", "progress_line",
-           "solve", "airfoil", "isatty", "complex_pair", "solve_and_linearise", "emit", "numbers",
-           "parse_shift", "parse_region", "add_region_arguments", "add_shift_argument", "warnings_to",
-           "add_structure_arguments", "add_rom_arguments", "typical_section", "rom_options",
-           "no_convergence", "convergence_hint", "structure_json", "sigterm_as_interrupt", "say", "format_linearised_case",
-           "add_port_arguments", "DEFAULT_WEB_PORT", "DEFAULT_GRPC_PORT"]
 
 PROG = "eigenfoil"
 

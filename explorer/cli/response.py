@@ -24,6 +24,7 @@ from typing import TextIO
 from eigenfoil.core import airfoil_rom
 from eigenfoil.core.conventions import ROM_ALIASES, rom_method
 from eigenfoil.core.eigenmodes import blas_threads
+from eigenfoil.core.files import atomic_write
 from eigenfoil.core.reductors import model_bytes
 from eigenfoil.core.unsteady import frequency_response
 
@@ -34,7 +35,6 @@ from .common import (
     add_case_arguments,
     add_region_arguments,
     add_shift_argument,
-    atomic_write,
     check_motion,
     complex_pair,
     emit,

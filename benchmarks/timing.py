@@ -1,0 +1,25 @@
+"""What the benchmark scripts share: the median wall time of repeated calls (the machine is shared and noisy, so
+every figure is a median, and every comparison a ratio measured in the same run)."""
+from __future__ import annotations
+
+import statistics
+import time
+
+
+def median_time(fn, repeats: int = 3) -> tuple[float, object]:
+    """Median wall time of ``repeats`` calls of fn, and the last call's value."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        value = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), value
+
+
+def print_header(title: str, columns: str) -> None:
+    """A table's title, header line and rule; ``columns`` is 'name:width ...' (a negative width aligns left, ~ stands for a space)."""
+    cells = [c.rsplit(":", 1) for c in columns.split()]
+    header = " ".join(f"{name:<{-int(w)}}" if int(w) < 0 else f"{name:>{w}}" for name, w in cells)
+    print(title)
+    print(header.replace("~", " "))
+    print("-" * len(header), flush=True)
