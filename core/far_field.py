@@ -54,7 +54,7 @@ import numpy as np
 
 from .grid import OGrid
 
-__all__ = ["FarField", "far_field", "edge_residual", "WakeSheet", "wake_sheet", "vortex_angle"]
+__all__ = ["FarField", "far_field", "edge_residual", "edge_triplets", "WakeSheet", "wake_sheet", "vortex_angle"]
 
 _G = np.array([0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0)])  # 2-point Gauss on [0, 1], weights 1/2
 
@@ -174,6 +174,31 @@ def edge_residual(ff: FarField, phi_ring, gamma_b, wake_pot=None, wake_flux=None
     return r
 
 
+def edge_triplets(ff: FarField, wk: "WakeSheet", ids, go: int, g0: int, wake0: int):
+    """The linear part of :func:`edge_residual` (rows and columns of the unknown vector) as COO triplets
+    ``{0: [(rows, cols, vals), ...], 1: [...]}`` of A0 and A1: ``ids`` (ni,) the unknown of each ring node (the last
+    repeats the first), ``go`` the unknown of the potential jump at the ring's cut node, ``g0`` that of the strength
+    of the vortex (the bound circulation, the trailing-edge jump, with the sheet of the whole wake; the jump at the
+    ring's cut node, the enclosed circulation, with a sheet of the wake beyond it) and ``wake0`` that of the first
+    wake node (the sheet's nodes are consecutive unknowns)."""
+    e = ff.edges
+    rows_e = np.asarray(ids)[e]
+    wake_cols = wake0 + np.arange(wk.m)
+    out = {0: [], 1: []}
+    for which, mass in ((0, ff.mass0), (1, ff.mass1)):
+        out[which].append((np.repeat(rows_e[:, :, None], 2, axis=2).ravel(),
+                           np.repeat(rows_e[:, None, :], 2, axis=1).ravel(), mass.ravel()))
+        out[which].append((rows_e.ravel(), np.full(e.size, go), np.einsum("kab,kb->ka", mass, ff.sign[e]).ravel()))
+        # Phi_far's own terms: its flux (A0) and, in A1, the absorbing term on -Phi_far plus the density
+        # perturbation -M^2 n_xs dPhi_far/dt of its mass flux (massx)
+        mfar = mass if which == 0 else mass - ff.massx
+        c0 = -np.einsum("kab,kb->ka", mfar, ff.h[e]) - (ff.flux_h if which == 0 else 0.0)
+        out[which].append((rows_e.ravel(), np.full(e.size, g0), c0.ravel()))
+        cw = -np.einsum("kab,kbm->kam", mfar, wk.W[e]) - (wk.flux if which == 0 else 0.0)
+        out[which].append((np.repeat(rows_e.ravel(), wk.m), np.tile(wake_cols, e.size), cw.ravel()))
+    return out
+
+
 @dataclass(frozen=True)
 class WakeSheet:
     """The wake as a doublet sheet, inside the grid along the cut and continued beyond the outer circle.
@@ -236,8 +261,9 @@ def _doublet_segments(px, py, ax, ay, bx, by, beta, semi_infinite=None):
 
 
 def wake_sheet(grid: OGrid, mach: float, length: float = 1000.0, growth: float = 1.04,
-               alpha: float = 0.0) -> WakeSheet:
-    """Build the wake sheet of ``grid`` (see :class:`WakeSheet`) for free-stream Mach ``mach``."""
+               alpha: float = 0.0, first: int = 0) -> WakeSheet:
+    """Build the wake sheet of ``grid`` (see :class:`WakeSheet`) for free-stream Mach ``mach``. With ``first`` > 0
+    only the segments from wake node ``first`` on, of strength g - g_first (the vorticity beyond that node)."""
     beta = np.sqrt(1.0 - mach**2)
     ca, sa = np.cos(alpha), np.sin(alpha)
     xc, yc = grid.x[0], grid.y[0]
@@ -265,8 +291,10 @@ def wake_sheet(grid: OGrid, mach: float, length: float = 1000.0, growth: float =
     P[m - 1, m - 1] = 1.0
 
     def on_nodes(D):
+        D = D.copy()
+        D[:, :first] = 0.0
         Wn = D @ P
-        Wn[:, 0] -= D.sum(axis=1)
+        Wn[:, first] -= D.sum(axis=1)
         return Wn
 
     # ring nodes; the two on the cut sit on the sheet: evaluate just above / below it
