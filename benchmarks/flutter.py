@@ -13,8 +13,8 @@ agreement: NACA 64A010, alpha = 1 deg, Isogai case A at M = 0.75 and 0.8: flutte
 boundary: the 15-point boundaries (M = 0.5:0.85:0.025) of NACA 64A010 (alpha = 1 deg) and NACA 0012 (alpha = 0),
     Isogai case A, on local Dask worker processes: wall time and the per-point split (steady, operators, ROM, root
     locus); CSV in recordings/ (gitignored) and where the dip bottoms out.
-radius: the flutter point of NACA 64A010 (alpha 1, Isogai A, M 0.75, 0.8, 0.815) at outer radius 10, 20 and 40
-    chords with the same wall spacing: how far the far field moves a transonic flutter point.
+radius: the far-field tables of benchmarks/far_field.py (issue 14): response and flutter on the default grid
+    against it extended to R 40, with either far field; the thin-airfoil limit; the cost of the layer.
 references: the Theodorsen check section with NACA 0006 at M = 0.1 (u_bar 2.184, omega/omega_alpha 0.649, V-g with
     Theodorsen) and NACA 0004 at M = 0.5 with Isogai A (flat-plate Possio speed index 2.083), on 129x51.
 
@@ -59,8 +59,10 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 
+import far_field as far_field_benchmarks  # benchmarks/far_field.py, beside this script
 from eigenfoil.core.aeroelastic import qhat_direct, qhat_rom, vg_from_direct, vg_from_rom
-from eigenfoil.core.flutter_case import DEFAULT_STATES, default_u_bar, flutter_rom, resolve_section
+from eigenfoil.core.flutter_case import default_u_bar, flutter_rom
+from eigenfoil.core.conventions import FAR_FIELDS
 from eigenfoil.core.eigenmodes import blas_threads
 from eigenfoil.core.geometry import load_airfoil
 from eigenfoil.core.grid import make_ogrid, parse_grid
@@ -73,11 +75,11 @@ SHIFT = 0.5 + 0.5j
 VG_OMEGA = np.geomspace(0.02, 2.0, 48)
 
 
-def operators(foil, mach, alpha, grid, section):
+def operators(foil, mach, alpha, grid, section, far_field):
     t0 = time.perf_counter()
     flow = solve_steady(make_ogrid(load_airfoil(foil), *grid, 10.0), mach, alpha)
     t1 = time.perf_counter()
-    ops = linearise(flow, section.elastic_axis)
+    ops = linearise(flow, section.elastic_axis, far_field=far_field)
     return flow, ops, t1 - t0, time.perf_counter() - t1
 
 
@@ -93,7 +95,7 @@ def agreement(args):
     grid = parse_grid(args.grid)
     out = []
     for mach in (0.75, 0.8):
-        flow, ops, ts, tl = operators("naca64a010", mach, 1.0, grid, sec)
+        flow, ops, ts, tl = operators("naca64a010", mach, 1.0, grid, sec, args.far_field)
         t0 = time.perf_counter()
         vg = vg_from_direct(ops, sec, VG_OMEGA)
         tvg = time.perf_counter() - t0
@@ -143,6 +145,7 @@ def boundary(args):
             path.unlink()
         t0 = time.perf_counter()
         rows = flutter_boundary(foil, alpha, "0.5:0.85:0.025", states=args.states, path=path, workers=args.workers,
+                                far_field=args.far_field,
                                 progress=lambda d, n, r: r and print(f"  {foil} M = {float(r['mach']):.3f} "
                                                                     f"{r['status']} {r['speed_index'] or ''}",
                                                                     flush=True))
@@ -170,7 +173,7 @@ def references(args):
     for foil, mach, name, ref in (("naca0006", 0.1, "theodorsen-check", ("u_bar", 2.184)),
                                   ("naca0004", 0.5, "isogai-a", ("speed_index", 2.083))):
         sec = PRESETS[name]
-        flow, ops, ts, tl = operators(foil, mach, 0.0, grid, sec)
+        flow, ops, ts, tl = operators(foil, mach, 0.0, grid, sec, args.far_field)
         vg = vg_from_direct(ops, sec, VG_OMEGA)
         print(f"\n{foil} M = {mach} {name} {grid[0]}x{grid[1]}: V-g direct u_bar {vg.reduced_velocity:.5f}, speed index "
               f"{vg.speed_index:.5f}, omega/omega_alpha {vg.frequency_ratio:.4f}")
@@ -186,25 +189,9 @@ def references(args):
         print(f"  V-g direct {ref[0]} vs {ref[1]}: {100 * (val / ref[1] - 1):+.2f}%")
 
 
-RADIUS_GRIDS = ((10.0, 51), (20.0, 101), (40.0, 171))  # outer cells below 1.3 chords
-RADIUS_WALL = 0.005
-
-
 def radius(args):
-    """The flutter point (tuned-shift ROM of the flutter commands) against the outer radius, same wall spacing."""
-    sec = resolve_section("isogai-a")
-    u = default_u_bar(sec)
-    print(f"NACA 64A010, alpha 1 deg, Isogai A, {DEFAULT_STATES} states, tuned shift; 129 x nj, wall spacing "
-          f"{RADIUS_WALL}: flutter speed index (omega/omega_alpha, omega_bar) against the outer radius")
-    print("    M  " + "  ".join(f"{f'R {r:g} ({nj})':>26}" for r, nj in RADIUS_GRIDS))
-    for mach in (0.75, 0.8, 0.815):
-        cells = []
-        for r, nj in RADIUS_GRIDS:
-            g = make_ogrid(load_airfoil("naca64a010"), 129, nj, radius=r, wall_spacing=RADIUS_WALL)
-            ops = linearise(solve_steady(g, mach, 1.0), sec.elastic_axis)
-            f = flutter_rom(ops, sec, DEFAULT_STATES, "auto", u)[2].flutter
-            cells.append(f"{f.speed_index:.4f} ({f.frequency_ratio:.4f}, {f.omega_bar:.3f})" if f else "no flutter")
-        print(f"{mach:6.3f}  " + "  ".join(f"{c:>26}" for c in cells), flush=True)
+    """The far-field tables of benchmarks/far_field.py (response, flutter, thin-airfoil limit, cost)."""
+    far_field_benchmarks.main(["all"] + (["--json", args.json] if args.json else []))
 
 
 def main():
@@ -214,6 +201,9 @@ def main():
     p.add_argument("--states", type=int, nargs="*", default=None)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--fresh", action="store_true", help="boundary: delete the CSV first (else a rerun resumes)")
+    p.add_argument("--far-field", default=FAR_FIELDS[0], choices=FAR_FIELDS,
+                   help="far field of the linearised flow (default: the absorbing layer)")
+    p.add_argument("--json", default=None, metavar="FILE", help="radius: write its figures to FILE")
     args = p.parse_args()
     with blas_threads(1):
         if args.what == "agreement":

@@ -66,9 +66,9 @@ def response_table() -> None:
                  "grid:8 N:6 LU:-7 fill:5 mat:6 LU:7 solve:6 loads:6 total:7 order:6 LU/bef:6 tot/bef:7 max~|dy|/|y|:12")
     for ni, nj in RESPONSE_GRIDS:
         flow = solve_steady(make_ogrid(load_airfoil(foil), ni, nj, 10.0), mach, alpha)
-        ops = linearise(flow)
+        ops = linearise(flow, far_field="local")  # the LU of the whole matrix, before and now
         t_order, order = median_time(lambda: sparse_lu.Ordering.compute(ops.A0, ops.A1, ops.A2), 1)
-        ops.ordering()  # into the cache, as frequency_response
+        sparse_lu.ordering(ops.A0, ops.A1, ops.A2)  # into the cache, as frequency_response
         methods = {"before": lambda K: spla.splu(K, permc_spec="MMD_AT_PLUS_A"),
                    "now": lambda K: sparse_lu.factorise(K, order)}
         rows = {name: [per_frequency(ops, w, fn) for w in SPLIT] for name, fn in methods.items()}

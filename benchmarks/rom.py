@@ -6,6 +6,7 @@ motions, and the eigenvalue counts.
     python3 benchmarks/rom.py --grid 65x25      (quicker)
     python3 benchmarks/rom.py --extra           (also Arnoldi-Ritz with 150, 300 and 600 states)
     python3 benchmarks/rom.py --json FILE       (all numbers, for the report)
+    python3 benchmarks/rom.py --far-field local (the one-way condition on the outer circle instead of the layer)
 
 Models (core.airfoil_rom; the paper's definitions, section IV.B):
 
@@ -36,10 +37,9 @@ import time
 import warnings
 from pathlib import Path
 
-
 import numpy as np
-
 from eigenfoil.core import airfoil_rom
+from eigenfoil.core.conventions import FAR_FIELDS
 from eigenfoil.core.eigenmodes import blas_threads, box, circle
 from eigenfoil.core.geometry import load_airfoil
 from eigenfoil.core.grid import make_ogrid, parse_grid
@@ -84,6 +84,8 @@ def main(argv=None) -> int:
     ap.add_argument("--grid", default="129x51")
     ap.add_argument("--extra", action="store_true", help="also Arnoldi-Ritz with 150, 300 and 600 states")
     ap.add_argument("--only", help="comma list of model names to run (e.g. 'Arnoldi 37,Arnoldi 73')")
+    ap.add_argument("--far-field", default=FAR_FIELDS[0], choices=FAR_FIELDS,
+                    help="far field of the linearised flow (default: the absorbing layer)")
     ap.add_argument("--json", metavar="FILE")
     args = ap.parse_args(argv)
     ni, nj = parse_grid(args.grid)
@@ -96,7 +98,7 @@ def main(argv=None) -> int:
     with blas_threads(1):
         g = make_ogrid(load_airfoil(args.airfoil), ni, nj, 10.0)
         flow = solve_steady(g, args.mach, args.alpha)
-        ops = linearise(flow, args.axis)
+        ops = linearise(flow, args.axis, far_field=args.far_field)
         Y, t_direct = direct(ops)
         print(f"{args.airfoil} M = {args.mach:g} alpha = {args.alpha:g} deg, pitch about x/c = {args.axis:g}, "
               f"{ni}x{nj}, N = {ops.size}; one direct solve (w = 1, both motions) {t_direct * 1e3:.0f} ms "

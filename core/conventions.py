@@ -9,10 +9,12 @@
 * Outputs, in this order: OUTPUTS -- c_l positive up (normal to the free stream), c_m positive nose-up about the
   pitch axis; reference length c. Unsteady coefficients are complex amplitudes per unit motion.
 * Reduced-order methods: ROM_METHODS, with the older spellings of ROM_ALIASES accepted everywhere.
+* Far fields of the unsteady flow: FAR_FIELDS, the first the default -- "layer" (the absorbing layer beyond the outer
+  circle, core.absorbing_layer) and "local" (the one-way condition on the outer circle itself, core.far_field).
 """
 from __future__ import annotations
 
-__all__ = ["MOTIONS", "OUTPUTS", "ROM_METHODS", "ROM_ALIASES", "ROM_NAMES", "rom_method"]
+__all__ = ["MOTIONS", "OUTPUTS", "ROM_METHODS", "ROM_ALIASES", "ROM_NAMES", "rom_method", "FAR_FIELDS", "far_field_name"]
 
 MOTIONS = ("plunge", "pitch")
 OUTPUTS = ("cl", "cm")
@@ -28,4 +30,16 @@ def rom_method(name: str) -> str:
     key = ROM_ALIASES.get(str(name).lower(), str(name).lower())
     if key not in ROM_METHODS:
         raise ValueError(f"unknown reduced-order model {name!r}: choose {' or '.join(ROM_METHODS)}")
+    return key
+
+
+#: Far fields of the linearised unsteady flow, the default first.
+FAR_FIELDS = ("layer", "local")
+
+
+def far_field_name(name: str) -> str:
+    """The far field named ``name`` (one of FAR_FIELDS, any case); ValueError else."""
+    key = str(name).lower()
+    if key not in FAR_FIELDS:
+        raise ValueError(f"unknown far field {name!r}: choose {' or '.join(FAR_FIELDS)}")
     return key

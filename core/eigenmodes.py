@@ -111,9 +111,11 @@ class QuadraticPencil:
     """Q(lam) = A0 + lam A1 - lam^2 A2 (equation (7) with lam = j omega_bar); real or complex sparse n x n.
 
     Matrices are stored in CSR (fast products); transposes are formed lazily for the left-vector operator.
+    ``local``: if given, the unknowns from this index on are element-local auxiliary unknowns (those of the absorbing
+    layer), eliminated before each LU (core.sparse_lu.factorise(eliminate=...)).
     """
 
-    def __init__(self, A0, A1, A2):
+    def __init__(self, A0, A1, A2, local: int | None = None):
         mats = [sp.csr_matrix(A) for A in (A0, A1, A2)]
         n = mats[0].shape[0]
         for A in mats:
@@ -121,6 +123,7 @@ class QuadraticPencil:
                 raise ValueError(f"pencil matrices must all be {n} x {n}, got {A.shape}")
         self.A0, self.A1, self.A2 = mats
         self.n = n
+        self.local = local
         self._norms = None
         self._transposed = None
 
@@ -143,12 +146,13 @@ class QuadraticPencil:
 
     def shifted(self, s) -> "QuadraticPencil":
         """The pencil in mu = lam - s: Q_s(mu) = A0s + mu A1s - mu^2 A2s = Q(s + mu), equations (28)-(29)."""
-        return QuadraticPencil(self.A0 + s * self.A1 - s * s * self.A2, self.A1 - 2 * s * self.A2, self.A2)
+        return QuadraticPencil(self.A0 + s * self.A1 - s * s * self.A2, self.A1 - 2 * s * self.A2, self.A2,
+                               self.local)
 
     def transposed(self) -> "QuadraticPencil":
         """Q(lam)^T: its right eigenvectors are the left eigenvectors of Q."""
         if self._transposed is None:
-            t = QuadraticPencil(self.A0.T, self.A1.T, self.A2.T)
+            t = QuadraticPencil(self.A0.T, self.A1.T, self.A2.T)  # the transposed local block is upper triangular
             t._transposed = self
             t._norms = self._norms
             self._transposed = t
@@ -204,7 +208,10 @@ class PencilFactor:
         self.sigma = complex(sigma)
         Qs = pencil.Q(self.sigma).astype(complex).tocsc()
         try:
-            self.lu = sparse_lu.factorise(Qs, sparse_lu.ordering(pencil.A0, pencil.A1, pencil.A2))
+            if pencil.local is None:
+                self.lu = sparse_lu.factorise(Qs, sparse_lu.ordering(pencil.A0, pencil.A1, pencil.A2))
+            else:
+                self.lu = sparse_lu.factorise(Qs, eliminate=pencil.local)
         except RuntimeError as exc:  # "Factor is exactly singular"
             raise ValueError(f"Q(sigma) is singular at sigma = {self.sigma}: move the shift ({exc})") from None
         self.A1s = (pencil.A1 - 2 * self.sigma * pencil.A2).astype(complex).tocsr()

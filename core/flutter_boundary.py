@@ -33,6 +33,7 @@ import numpy as np
 
 from .aeroelastic import default_u_hi, rom_error_near_flutter, u_bar_grid
 from .airfoil_rom import DEFAULT_STATES
+from .conventions import FAR_FIELDS, far_field_name
 from .eigenmodes import blas_threads
 from .files import atomic_write
 from .flutter_case import check_shift_or_auto, resolve_section, run_case
@@ -47,7 +48,7 @@ __all__ = ["BoundarySpec", "COLUMNS", "CASE_COLUMNS", "compute_point", "read_row
 SCHEDULER_TIMEOUT = 5.0  # seconds to reach an existing scheduler (the whole error must come within 10 s)
 MAX_POINTS = 1000
 
-CASE_COLUMNS = ("airfoil", "alpha", "grid", "radius", "states", "shift", "structure", "u_max")
+CASE_COLUMNS = ("airfoil", "alpha", "grid", "radius", "far_field", "states", "shift", "structure", "u_max")
 RESULT_COLUMNS = ("mach", "status", "reduced_velocity", "speed_index", "frequency_ratio", "omega_bar", "branch",
                   "structural_branch", "rom_error", "rom_shift", "steady_cl", "max_local_mach", "newton_steps", "steady_seconds",
                   "linearise_seconds", "rom_seconds", "locus_seconds", "total_seconds", "worker", "message")
@@ -75,6 +76,7 @@ class BoundarySpec:
     u_max: float | None = None
     u_points: int = 200
     max_iter: int | None = None
+    far_field: str = FAR_FIELDS[0]  # of the linearised flow (core.conventions)
 
     @property
     def u_hi(self) -> float:
@@ -87,7 +89,7 @@ class BoundarySpec:
         structure = (f"a={_g(s.a)};x_alpha={_g(s.x_alpha)};r_alpha2={_g(s.r_alpha2)};mu={_g(s.mu)};"
                      f"omega_ratio={_g(s.omega_ratio)}")
         return {"airfoil": self.airfoil.name, "alpha": _g(self.alpha), "grid": f"{self.grid[0]}x{self.grid[1]}",
-                "radius": _g(self.radius), "states": str(int(self.states)),
+                "radius": _g(self.radius), "far_field": self.far_field, "states": str(int(self.states)),
                 "shift": shift_text(self.shift), "structure": structure,
                 "u_max": _g(self.u_hi)}
 
@@ -127,7 +129,7 @@ def compute_point(case: BoundarySpec, mach: float) -> dict:
             u = u_bar_grid(case.section, case.u_hi, case.u_points)
             c = run_case(case.airfoil, mach, case.alpha, grid=tuple(case.grid), radius=case.radius,
                          section=case.section, states=case.states, shift=case.shift, u_bar=u,
-                         steady_options=opts)
+                         steady_options=opts, far_field=case.far_field)
     except ConvergenceError as exc:
         row.update(status="no-convergence", message=" ".join(str(exc).split()),
                    newton_steps=str(len(exc.history)), total_seconds=_fmt(time.perf_counter() - t0))
@@ -401,7 +403,7 @@ def dip(rows) -> tuple[float, float] | None:
 def flutter_boundary(airfoil, alpha: float, machs, section="isogai-a", grid=(129, 51), radius: float = 10.0,
                      states: int = DEFAULT_STATES, shift="auto", u_max: float | None = None, path=None,
                      scheduler: str | None = None, workers: int | None = None, progress=None,
-                     max_iter: int | None = None) -> list[dict]:
+                     max_iter: int | None = None, far_field: str = FAR_FIELDS[0]) -> list[dict]:
     """Convenience wrapper of run_boundary: airfoil a name, file or Airfoil; section a preset name or TypicalSection;
     machs an array or a 'start:stop:step' string; path None keeps the rows in memory only (no CSV)."""
     sec = resolve_section(section)
@@ -409,5 +411,5 @@ def flutter_boundary(airfoil, alpha: float, machs, section="isogai-a", grid=(129
     check_condition(m, alpha)
     foil = airfoil if isinstance(airfoil, Airfoil) else load_airfoil(str(airfoil))
     case = BoundarySpec(foil, float(alpha), sec, tuple(int(v) for v in grid), float(radius), int(states),
-                        check_shift_or_auto(shift), u_max, max_iter=max_iter)
+                        check_shift_or_auto(shift), u_max, max_iter=max_iter, far_field=far_field_name(far_field))
     return run_boundary(case, m, path, scheduler=scheduler, workers=workers, progress=progress)

@@ -38,6 +38,7 @@ from .airfoil_rom import (  # one place for ROM defaults
     check_shift,
     check_states,
 )
+from .conventions import FAR_FIELDS, far_field_name
 from .full_potential import check_condition
 from .geometry import Airfoil, load_airfoil
 from .grid import make_ogrid, parse_grid
@@ -103,12 +104,14 @@ def _grid_shape(grid):
 
 def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float = 10.0, section="isogai-a",
              states: int = DEFAULT_STATES, shift="auto", u_bar=None, progress=None,
-             structural_only: bool = False, steady_options: dict | None = None, grid_object=None) -> FlutterCase:
+             structural_only: bool = False, steady_options: dict | None = None, grid_object=None,
+             far_field: str = FAR_FIELDS[0]) -> FlutterCase:
     """Run the aeroelastic chain for an airfoil (name, file or core.geometry.Airfoil) at Mach ``mach`` and ``alpha``
     degrees. section: preset name or TypicalSection; states: Arnoldi-Ritz model size; shift: its complex shift or
     "auto" (see the module docstring);
     u_bar: reduced velocities of the root locus (default core.aeroelastic.u_bar_grid); grid_object: an OGrid of this
-    airfoil already built (then ``grid`` and ``radius`` are taken from it).
+    airfoil already built (then ``grid`` and ``radius`` are taken from it); far_field: one of FAR_FIELDS
+    (core.conventions) for the linearised flow.
 
     Raises ValueError for bad input (before any heavy work) and core.steady.ConvergenceError when the steady flow
     does not converge."""
@@ -116,6 +119,7 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
     if sec.damping_h or sec.damping_alpha:
         raise ValueError("the root locus needs an undamped section (hysteretic damping: use the V-g method)")
     check_condition(mach, alpha)
+    far_field = far_field_name(far_field)
     ni, nj = _grid_shape(grid)
     states = check_states(states, 6, " (one Arnoldi block of plunge and pitch)")
     shift = check_shift_or_auto(shift)
@@ -141,7 +145,7 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
     g = stage("grid", lambda: grid_object if grid_object is not None else make_ogrid(foil, ni, nj, radius))
     flow = stage("steady", lambda: solve_steady(g, mach, alpha, **(steady_options or {})))
     axis = sec.elastic_axis
-    ops = stage("linearise", lambda: linearise(flow, axis))
+    ops = stage("linearise", lambda: linearise(flow, axis, far_field=far_field))
     rom, model, loc, shifts, t_rom = flutter_rom(ops, sec, states, shift, u, structural_only, report)
     timings.update(t_rom)
     timings["total"] = time.perf_counter() - t_all

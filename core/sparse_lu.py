@@ -23,6 +23,13 @@ Measured on 2 cores (single-threaded BLAS), NACA 64A010 at M 0.79, the matrix of
 ``SymmetricMode`` made no measurable difference (same pivots and fill), and a geometric nested dissection of the
 O-grid (separators two grid lines wide, as the upwind stencil reaches two nodes) gave fill 9.3 (129x51) and 11.9
 (257x101) against METIS's 8.6 and 10.6.
+
+Local unknowns (``factorise(M, eliminate=n)``): the unknowns from n on are auxiliary unknowns that each belong to
+one element (those of the absorbing layer, core.absorbing_layer), with ``M_aa`` lower triangular in short chains.
+They are eliminated before the LU (:class:`SchurFactor`): ``M_aa^-1`` is formed exactly as a short Neumann series of
+its strictly lower part, and the Schur complement ``S = M_nn - M_na M_aa^-1 M_an``, which has the pattern of the
+element blocks of M_nn, is factorised as above. Measured with the default layer on 129x51 (N 16862, S of 8654):
+0.067 s per frequency against 0.081 s for the LU of the whole matrix (and 0.059 s without the layer).
 """
 from __future__ import annotations
 
@@ -38,7 +45,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["Ordering", "Factor", "PivotingWarning", "factorise", "ordering", "pattern_key", "clear_cache",
+__all__ = ["Ordering", "Factor", "SchurFactor", "PivotingWarning", "factorise", "ordering", "pattern_key", "clear_cache",
            "DIAG_PIVOT_THRESH", "BACKWARD_ERROR_TOL"]
 
 DIAG_PIVOT_THRESH = 0.1  # SuperLU keeps the diagonal pivot unless it is below 0.1 x the largest in its column
@@ -260,18 +267,99 @@ def _backward_error(M, x, b, trans="N") -> float:
     return float(err) if np.isfinite(err) else np.inf
 
 
-def factorise(M, order: Ordering | None = None, check: bool = True) -> Factor:
+class SchurFactor:
+    """M = [[M_nn, M_na], [M_an, M_aa]] solved with the unknowns from n eliminated first (see the module docstring):
+    ``solve(b, trans)`` as :meth:`Factor.solve`; ``inner`` is the :class:`Factor` of the Schur complement."""
+
+    def __init__(self, M, n: int, inv_aa, check: bool = True):
+        M = M.tocsr()
+        self.shape, self.n = M.shape, n
+        self.dtype = np.result_type(M.dtype, inv_aa.dtype)
+        self._na, self._an, self._inv = M[:n, n:].tocsr(), M[n:, :n].tocsr(), inv_aa.tocsr()
+        S = (M[:n, :n] - self._na @ (self._inv @ self._an)).tocsc()
+        self.inner = factorise(S, check=check)
+        self._t = None
+
+    @property
+    def nnz(self) -> int:
+        """Entries of the Schur complement's factors L + U."""
+        return self.inner.nnz
+
+    @property
+    def seconds(self) -> float:
+        """The factorisation of the Schur complement (its ordering excluded)."""
+        return self.inner.seconds
+
+    @property
+    def backward_error(self) -> float:
+        """That of the Schur complement's checked first solve."""
+        return self.inner.backward_error
+
+    def _transposes(self):
+        if self._t is None:
+            self._t = tuple(A.T.tocsr() for A in (self._na, self._an, self._inv))
+        return self._t
+
+    def solve(self, b, trans: str = "N") -> np.ndarray:
+        """x with M x = b ('N'), M^T x = b ('T') or M^H x = b ('H'); b is (n,) or (n, k)."""
+        if trans not in ("N", "T", "H"):
+            raise ValueError(f"trans must be 'N', 'T' or 'H', got {trans!r}")
+        b = np.asarray(b)
+        if b.ndim not in (1, 2) or b.shape[0] != self.shape[0]:
+            raise ValueError(f"right-hand side of shape {b.shape} for a {self.shape[0]} x {self.shape[1]} factor")
+        if trans == "H":
+            return np.conj(self.solve(np.conj(b), "T"))
+        na, an, inv = (self._na, self._an, self._inv) if trans == "N" else self._transposes()
+        if trans != "N":  # M^T = [[M_nn^T, M_an^T], [M_na^T, M_aa^T]]
+            na, an = an, na
+        n = self.n
+        ya = inv @ b[n:]
+        xn = self.inner.solve(b[:n] - na @ ya, trans)
+        return np.concatenate([xn, ya - inv @ (an @ xn)], axis=0)
+
+
+def local_inverse(Maa, max_chain: int = 8):
+    """M_aa^-1 for a lower triangular M_aa whose strictly lower part is nilpotent of index <= max_chain (chains of
+    auxiliary unknowns), as the finite Neumann series sum_k (-D^-1 L)^k D^-1; None if it is not such a matrix or a
+    diagonal entry is small (below 1e-8 of the largest)."""
+    Maa = sp.csr_matrix(Maa)
+    if sp.triu(Maa, k=1).nnz:
+        return None
+    d = Maa.diagonal()
+    if d.size == 0 or np.min(np.abs(d)) <= 1e-8 * np.max(np.abs(d)):
+        return None
+    dinv = sp.diags(1.0 / d, format="csr")
+    low = dinv @ sp.tril(Maa, k=-1, format="csr")
+    inv, term = dinv, dinv
+    for _ in range(max_chain):
+        term = -(low @ term)
+        term.eliminate_zeros()
+        if term.nnz == 0:
+            return inv.tocsr()
+        inv = inv + term
+    return None
+
+
+def factorise(M, order: Ordering | None = None, check: bool = True, eliminate: int | None = None):
     """Sparse LU of a square real or complex matrix M (any scipy sparse format), with the cached nested-dissection
     ordering of its pattern (or ``order``, an :class:`Ordering` of a pattern containing M's, e.g. of
     ``ordering(A0, A1, A2)``). With ``check`` the first solve is checked (see :class:`Factor`) and the factor falls
     back to partial pivoting if it was unstable; a threshold LU that meets an exactly zero pivot falls back at once
-    (with a :class:`PivotingWarning`). Raises RuntimeError if M is singular also for the pivoting LU."""
+    (with a :class:`PivotingWarning`). Raises RuntimeError if M is singular also for the pivoting LU.
+
+    ``eliminate=n``: the unknowns from n on are element-local auxiliary unknowns, eliminated first
+    (:class:`SchurFactor`; ``order`` is then not used); if their block is not lower triangular in short chains or has
+    a near-zero diagonal entry (a shift at one of their poles), M is factorised whole instead."""
     M = _csc(M)
     n = M.shape[0]
     if M.shape != (n, n):
         raise ValueError(f"factorise needs a square matrix, got {M.shape}")
     if M.dtype.kind not in "fc":
         M = M.astype(float)
+    if eliminate is not None and 0 < eliminate < n:
+        inv = local_inverse(M[eliminate:, eliminate:])
+        if inv is not None:
+            return SchurFactor(M, eliminate, inv, check)
     order = ordering(M) if order is None else order
     if order.n != n:
         raise ValueError(f"ordering of {order.n} unknowns for a matrix of {n}")

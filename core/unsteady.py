@@ -30,6 +30,16 @@ convect the jump with the mean flow, ``dg/dt + Ubar dg/ds = 0``, by the box sche
 O((w tau_k)^3); the exact solution is g(s) = g_0 exp(-j w int ds / Ubar)). At w = 0 every g_k equals g_0 and the system
 reduces to the steady Jacobian with its single circulation column.
 
+Far field (``far_field``). "local": the far field of :mod:`core.far_field` closes the weak form on the outer circle,
+as in the steady problem (a compressible vortex plus the wake's doublet sheet, a Robin condition on the rest and a
+one-way term); its reflections made the flutter point depend on the outer radius (Isogai A on NACA 0002 at M 0.7:
+speed index 1.442 at R = 10, 1.640 at R = 40). "layer": the perfectly matched layer of :mod:`core.absorbing_layer`
+beyond the outer circle, in which the disturbance and the wake are damped, closed by that far field at its end; the
+layer adds nodes and auxiliary unknowns after the wake jumps (``v = [phi ; g ; layer nodes ; auxiliary]``), its
+operators act on the perturbation (K adds ``P0 (V - Vbar) + P1 Vdot``, M adds ``-P2 Vdot``), and at w = 0 it is a real
+stretching of the grid (A0 is the steady Jacobian on every row but the outer circle's). The direct solves
+(:meth:`LinearOperators.factor`) eliminate its auxiliary unknowns before the LU.
+
 The element matrices are exact derivatives of the element functions, taken by the complex step per local degree of
 freedom (vectorised over elements; no truncation error), so every term of the strained-grid ALE form, the upwinding
 and the switch is included without hand-derived formulas; the directional derivatives along the grid motion (the b
@@ -50,9 +60,11 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import elements, sparse_lu
-from .conventions import MOTIONS
+from .absorbing_layer import DEFAULT_LAYER, AbsorbingLayer, LayerSpec, absorbing_layer
+from .conventions import FAR_FIELDS, MOTIONS, far_field_name
 from .eigenmodes import QuadraticPencil
-from .far_field import FarField, WakeSheet, edge_residual, far_field, wake_sheet
+from .far_field import FarField, WakeSheet, edge_residual, edge_triplets, wake_sheet
+from .far_field import far_field as _far_field
 from .full_potential import switch
 from .grid import blending
 from .steady import SteadyFlow
@@ -111,11 +123,21 @@ class UnsteadySystem:
     wake: WakeSheet = field(repr=False)
     tau: np.ndarray  # (m-1,) convection time of the wake segments (inside the grid and beyond)
     n0: np.ndarray = field(repr=False)  # shape functions at the centroid (4,)
+    layer: AbsorbingLayer | None = field(default=None, repr=False)  # the absorbing layer (its far field: ff, wake)
 
     @property
     def size(self) -> int:
-        """Number N of unsteady unknowns: Phi at the distinct nodes plus one jump per wake node."""
-        return self.n + self.wake.m
+        """Number N of unsteady unknowns: Phi at the distinct nodes, one jump per wake node, and the absorbing layer's
+        nodes and auxiliary unknowns."""
+        return self.n + self.wake.m + (0 if self.layer is None else self.layer.n_extra)
+
+    @property
+    def box_segments(self) -> np.ndarray:
+        """Wake segments convected by the box scheme of K (all but those in the absorbing layer, which has its own)."""
+        k = np.arange(self.wake.m - 1)
+        if self.layer is None:
+            return k
+        return k[(k < self.nj - 1) | (k >= self.nj - 1 + self.layer.cells)]
 
     @property
     def disc(self):
@@ -131,7 +153,7 @@ class UnsteadySystem:
     def mean_state(self) -> np.ndarray:
         """Vbar in the unsteady unknowns (every wake jump equal to the circulation)."""
         U = self.steady.U
-        return np.concatenate([U[: self.n], np.full(self.wake.m, U[self.n])])
+        return np.concatenate([U[: self.n], np.full(self.wake.m, U[self.n]), np.zeros(self.size - self.n - self.wake.m)])
 
     def element_values(self, V) -> np.ndarray:
         """Phi at the four nodes of every element, (ne, 4), the cut nodes with their wake jump of V included."""
@@ -205,14 +227,18 @@ class UnsteadySystem:
         out = np.zeros(self.size, dtype=np.result_type(V, Vd, X[0], Xd[0], float))
         np.add.at(out, d.dof.ravel(), self._k_elements(own, up).ravel())
         ff, wk = self.ff, self.wake
-        go, god = V[n + self.nj - 1], Vd[n + self.nj - 1]
-        ring = V[ff.ids] + ff.sign * go
-        ringd = Vd[ff.ids] + ff.sign * god
-        g, gd = V[n:], Vd[n:]
-        r_ff = edge_residual(ff, ring, V[n], wk.W @ g, wk.flux @ g, ringd, Vd[n], wk.W @ gd)
-        np.add.at(out, ff.ids[ff.edges].ravel(), r_ff.ravel())
+        g, gd = V[n : n + wk.m], Vd[n : n + wk.m]
+        if self.layer is None:
+            go, god = V[n + self.nj - 1], Vd[n + self.nj - 1]
+            ring = V[ff.ids] + ff.sign * go
+            ringd = Vd[ff.ids] + ff.sign * god
+            r_ff = edge_residual(ff, ring, V[n], wk.W @ g, wk.flux @ g, ringd, Vd[n], wk.W @ gd)
+            np.add.at(out, ff.ids[ff.edges].ravel(), r_ff.ravel())
+        else:  # linear, on the perturbation: the layer's elements, auxiliary rows and far field
+            out = out + self.layer.P0 @ (V - self.mean_state()) + self.layer.P1 @ Vd
         out[n] = self._kutta(own)
-        out[n + 1 :] = (g[1:] - g[:-1]) + 0.5 * self.tau * (gd[1:] + gd[:-1])
+        k = self.box_segments
+        out[n + 1 + k] = (g[k + 1] - g[k]) + 0.5 * self.tau[k] * (gd[k + 1] + gd[k])
         return out
 
     def _kutta(self, own):
@@ -227,6 +253,8 @@ class UnsteadySystem:
         own, _ = self._gather(V, Vd, X, Xd)
         out = np.zeros(self.size, dtype=np.result_type(V, Vd, X[0], Xd[0], float))
         np.add.at(out, self.disc.dof.ravel(), self._m_elements(own).ravel())
+        if self.layer is not None:
+            out = out - self.layer.P2 @ Vd
         return out
 
     def _face_loads(self, phi_w, phid_w, xw, yw, xdw, ydw, pivot):
@@ -275,18 +303,31 @@ def _wake_convection_times(steady: SteadyFlow, min_speed: float = 0.05) -> np.nd
     return ds / speed
 
 
-def make_system(steady: SteadyFlow, wake_length: float = 1000.0, wake_growth: float = WAKE_GROWTH) -> UnsteadySystem:
+def make_system(steady: SteadyFlow, wake_length: float = 1000.0, wake_growth: float = WAKE_GROWTH,
+                far_field: str = FAR_FIELDS[0], layer: LayerSpec = DEFAULT_LAYER) -> UnsteadySystem:
     """The discrete unsteady system about ``steady``; the wake is continued ``wake_length`` chords beyond the grid
-    (:class:`core.far_field.WakeSheet`), convected there at the free-stream speed."""
+    (:class:`core.far_field.WakeSheet`), convected there at the free-stream speed. ``far_field``: "layer" (the
+    absorbing layer of :mod:`core.absorbing_layer` beyond the outer circle, closed by the far field of
+    :mod:`core.far_field`) or "local" (that far field on the outer circle itself)."""
+    far_field = far_field_name(far_field)
     disc = steady.disc
     g = disc.grid
     jloc = g.elements % g.nj
     st = steady.state
-    wk = wake_sheet(g, steady.mach, wake_length, wake_growth, alpha=steady.flow.alpha)
-    tau = np.concatenate([_wake_convection_times(steady), wk.segment_lengths[g.nj - 1 :]])
+    mach, alpha = steady.mach, steady.flow.alpha
+    if far_field == "local":
+        lay = None
+        wk = wake_sheet(g, mach, wake_length, wake_growth, alpha=alpha)
+        ff = _far_field(g, mach, alpha)
+        tau = np.concatenate([_wake_convection_times(steady), wk.segment_lengths[g.nj - 1 :]])
+    else:
+        lay = absorbing_layer(g, mach, alpha, layer, disc.n, wake_length, wake_growth)
+        wk, ff = lay.wake, lay.ff
+        tau = np.concatenate([_wake_convection_times(steady), np.zeros(lay.cells),
+                              wk.segment_lengths[g.nj - 1 + lay.cells :]])
     return UnsteadySystem(
-        steady=steady, n=disc.n, nj=g.nj, jloc=jloc, up=st.up, ff=far_field(g, steady.mach, steady.flow.alpha),
-        wake=wk, tau=tau, n0=elements.shape(0.0, 0.0),
+        steady=steady, n=disc.n, nj=g.nj, jloc=jloc, up=st.up, ff=ff, wake=wk, tau=tau, n0=elements.shape(0.0, 0.0),
+        layer=lay,
     )
 
 
@@ -325,7 +366,8 @@ class LinearOperators:
     @cached_property
     def pencil(self) -> QuadraticPencil:
         """The quadratic pencil Q(lam) = A0 + lam A1 - lam^2 A2 of (7), lam = j omega_bar (built once)."""
-        return QuadraticPencil(self.A0, self.A1, self.A2)
+        lay = self.system.layer
+        return QuadraticPencil(self.A0, self.A1, self.A2, None if lay is None else lay.aux0)
 
     @cached_property
     def inputs(self) -> np.ndarray:
@@ -349,10 +391,13 @@ class LinearOperators:
         """A0 + j omega A1 + omega^2 A2 = Q(j omega) at the reduced frequency omega, complex CSC."""
         return (self.A0 + (1j * omega) * self.A1 + omega**2 * self.A2).tocsc()
 
-    def ordering(self) -> sparse_lu.Ordering:
-        """The LU ordering of (7) at every frequency: nested dissection of the union pattern of A0, A1, A2 (cached
-        in core.sparse_lu, computed once per pattern)."""
-        return sparse_lu.ordering(self.A0, self.A1, self.A2)
+    def factor(self, omega: float):
+        """The sparse LU of (7) at ``omega`` (core.sparse_lu): with the nested-dissection ordering of the union
+        pattern of A0, A1, A2 (computed once per pattern), the absorbing layer's auxiliary unknowns eliminated first."""
+        lay = self.system.layer
+        if lay is None:
+            return sparse_lu.factorise(self.matrix(omega), sparse_lu.ordering(self.A0, self.A1, self.A2))
+        return sparse_lu.factorise(self.matrix(omega), eliminate=lay.aux0)
 
     def rhs(self, motion: str, omega: float) -> np.ndarray:
         """Right-hand side b0 + j omega b1 + omega^2 b2 of (7) for a unit motion at the reduced frequency omega."""
@@ -401,12 +446,14 @@ def _assemble(sys: UnsteadySystem, blocks, elem_rows, elem_cols_elem):
 
 
 def linearise(steady: SteadyFlow, axis: float = 0.25, blend_inner: float = 1.0, blend_outer: float | None = None,
-              wake_length: float = 1000.0, wake_growth: float = None):
-    """The operators of equation (7) about ``steady`` for plunge and for pitch about ``axis`` (chords)."""
+              wake_length: float = 1000.0, wake_growth: float = None, far_field: str = FAR_FIELDS[0],
+              layer: LayerSpec = DEFAULT_LAYER):
+    """The operators of equation (7) about ``steady`` for plunge and for pitch about ``axis`` (chords);
+    ``far_field`` and ``layer`` as in :func:`make_system`."""
     t0 = time.perf_counter()
     if not np.isfinite(axis):
         raise ValueError(f"pitch axis must be a finite number of chords, got {axis}")
-    sys = make_system(steady, wake_length, WAKE_GROWTH if wake_growth is None else wake_growth)
+    sys = make_system(steady, wake_length, WAKE_GROWTH if wake_growth is None else wake_growth, far_field, layer)
     d, n, N = sys.disc, sys.n, sys.size
     g = d.grid
     X = (g.x, g.y)
@@ -435,21 +482,13 @@ def linearise(steady: SteadyFlow, axis: float = 0.25, blend_inner: float = 1.0, 
 
     # Far field (linear in the ring values, g_0, the outer jump g_o and the wake jumps)
     ff, wk = sys.ff, sys.wake
-    e = ff.edges
-    rows_e = ff.ids[e]
-    go = n + sys.nj - 1
-    wake_cols = n + np.arange(wk.m)
-    for which, mass in ((0, ff.mass0), (1, ff.mass1)):
-        triplets[which].append((np.repeat(rows_e[:, :, None], 2, axis=2).ravel(),
-                                np.repeat(rows_e[:, None, :], 2, axis=1).ravel(), mass.ravel()))
-        triplets[which].append((rows_e.ravel(), np.full(e.size, go), np.einsum("kab,kb->ka", mass, ff.sign[e]).ravel()))
-        # Phi_far's own terms: its flux (A0) and, in A1, the absorbing term on -Phi_far plus the density
-        # perturbation -M^2 n_xs dPhi_far/dt of its mass flux (massx)
-        mfar = mass if which == 0 else mass - ff.massx
-        c0 = -np.einsum("kab,kb->ka", mfar, ff.h[e]) - (ff.flux_h if which == 0 else 0.0)
-        triplets[which].append((rows_e.ravel(), np.full(e.size, n), c0.ravel()))
-        cw = -np.einsum("kab,kbm->kam", mfar, wk.W[e]) - (wk.flux if which == 0 else 0.0)
-        triplets[which].append((np.repeat(rows_e.ravel(), wk.m), np.tile(wake_cols, e.size), cw.ravel()))
+    if sys.layer is None:
+        for which, trip in edge_triplets(ff, wk, ff.ids, n + sys.nj - 1, n, n).items():
+            triplets[which].extend(trip)
+    else:  # the absorbing layer (its elements, auxiliary rows, wake segments and far field): P0 + lam P1 + lam^2 P2
+        for which, P, sgn in ((0, sys.layer.P0, 1.0), (1, sys.layer.P1, 1.0), (2, sys.layer.P2, -1.0)):
+            C = P.tocoo()
+            triplets[which].append((C.row, C.col, sgn * C.data))
 
     # Kutta row: complex step on the two trailing-edge elements' values
     eu, el = d.kutta_elems
@@ -464,12 +503,13 @@ def linearise(steady: SteadyFlow, axis: float = 0.25, blend_inner: float = 1.0, 
                 for cidx, cf in zip(cols, coefs):
                     triplets[which].append((np.array([n]), np.array([cidx]), np.array([val * cf])))
 
-    # Wake rows
-    k = np.arange(1, sys.wake.m)
+    # Wake rows (box scheme; the layer's segments are in its operators)
+    seg = sys.box_segments
+    k = seg + 1
     triplets[0].append((n + k, n + k, np.ones(k.size)))
     triplets[0].append((n + k, n + k - 1, -np.ones(k.size)))
-    triplets[1].append((n + k, n + k, 0.5 * sys.tau))
-    triplets[1].append((n + k, n + k - 1, 0.5 * sys.tau))
+    triplets[1].append((n + k, n + k, 0.5 * sys.tau[seg]))
+    triplets[1].append((n + k, n + k - 1, 0.5 * sys.tau[seg]))
 
     mats = []
     for which in (0, 1, 2):
@@ -586,9 +626,8 @@ def frequency_response(ops: LinearOperators, omega, motions=MOTIONS, keep_states
     t0 = time.perf_counter()
     out = {m: np.zeros((w.size, 2), complex) for m in motions}
     states = {m: np.zeros((w.size, ops.size), complex) for m in motions} if keep_states else None
-    order = ops.ordering()
     for k, om in enumerate(w):
-        lu = sparse_lu.factorise(ops.matrix(om), order)
+        lu = ops.factor(om)
         for m in motions:
             v = lu.solve(ops.rhs(m, om))
             out[m][k] = ops.loads(m, om, v)
@@ -622,7 +661,7 @@ def unsteady_solution(ops: LinearOperators, motion: str, omega: float) -> Unstea
     """Direct solution of (7) for one unit motion at one reduced frequency: potential, surface Cp, c_l and c_m."""
     Motion(motion)
     om = float(check_frequencies(omega)[0])
-    v = sparse_lu.factorise(ops.matrix(om), ops.ordering()).solve(ops.rhs(motion, om))
+    v = ops.factor(om).solve(ops.rhs(motion, om))
     sys = ops.system
     g = sys.disc.grid
     X = (g.x.astype(complex), g.y.astype(complex))

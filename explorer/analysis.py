@@ -26,7 +26,7 @@ from typing import Any, Callable
 import numpy as np
 from eigenfoil.core import aeroelastic as ae
 from eigenfoil.core import airfoil_rom
-from eigenfoil.core.conventions import MOTIONS, ROM_NAMES, rom_method
+from eigenfoil.core.conventions import FAR_FIELDS, MOTIONS, ROM_NAMES, rom_method
 from eigenfoil.core.eigenmodes import blas_threads, count, eigenmodes
 from eigenfoil.core.geometry import load_airfoil
 from eigenfoil.core.grid import make_ogrid
@@ -58,6 +58,7 @@ class CaseSpec:
     radius: float = 10.0
     structure: str = "isogai-a"
     axis: float | None = None  # pitch axis and moment reference of the aerodynamic model; None: the elastic axis
+    far_field: str = FAR_FIELDS[0]  # of the linearised flow (core.conventions)
 
     @property
     def pitch_axis(self) -> float:
@@ -121,7 +122,7 @@ class Analysis:
             self.timings["steady"] = self.steady.seconds
             report("linearising", 0.4)
             self.axis = spec.pitch_axis
-            self.ops = linearise(self.steady, self.axis)
+            self.ops = linearise(self.steady, self.axis, far_field=self.spec.far_field)
             self.timings["linearise"] = self.ops.seconds
             ops = self.ops
             self.pencil = ops.pencil

@@ -1,6 +1,8 @@
 """Eigenmodes and reduced-order models on the REAL linearised operators (core.airfoil_rom, eigenfoil eigen, eigenfoil
-response --method eigen|arnoldi), on a 33x13 grid (N = 446 unknowns, state space 892) so that the whole file runs in
-well under a minute.
+response --method eigen|arnoldi), on a 33x13 grid so that the whole file runs in a minute or two: N = 3032 unknowns with
+the default absorbing layer (core.absorbing_layer), for the models and the command line; the dense QZ reference of
+the eigenvalues runs on the local far field (N = 446, state space 892) and on a thin layer (N = 763: the layer's
+structure, its auxiliary unknowns included).
 
 Case: NACA 64A010, M = 0.79, alpha = 0, pitch about the quarter chord (the paper's ROM case, coarse grid).
 References, independent of the Krylov code:
@@ -20,6 +22,7 @@ import scipy.linalg as sla
 from scipy.optimize import linear_sum_assignment
 
 from eigenfoil.core import airfoil_rom
+from eigenfoil.core.absorbing_layer import LayerSpec
 from eigenfoil.core.eigenmodes import blas_threads, box, circle
 from eigenfoil.core.geometry import load_airfoil
 from eigenfoil.core.grid import make_ogrid
@@ -41,19 +44,30 @@ def single_threaded_blas():
 
 
 @pytest.fixture(scope="module")
-def ops():
-    grid = make_ogrid(load_airfoil("naca64a010"), *GRID, 10.0)
-    return linearise(solve_steady(grid, MACH, ALPHA), AXIS)
+def flow():
+    return solve_steady(make_ogrid(load_airfoil("naca64a010"), *GRID, 10.0), MACH, ALPHA)
 
 
 @pytest.fixture(scope="module")
-def dense_eigenvalues(ops):
-    """All finite eigenvalues of (8) by dense QZ (scipy.linalg.eigvals of the whole 2N x 2N pencil)."""
+def ops(flow):
+    """The default operators (the absorbing layer beyond the outer circle; N = 3032 on this grid)."""
+    return linearise(flow, AXIS)
+
+
+#: Operators for the dense QZ reference, which needs a small N: the local far field (N = 446) and a thin absorbing
+#: layer (2 cells over 2 chords; N = 763).
+DENSE_CASES = {"local": dict(far_field="local"), "thin-layer": dict(layer=LayerSpec(cells=2, thickness=2.0))}
+
+
+@pytest.fixture(scope="module", params=list(DENSE_CASES))
+def dense_case(request, flow):
+    """(operators, all finite eigenvalues of (8) by dense QZ: scipy.linalg.eigvals of the whole 2N x 2N pencil)."""
+    ops = linearise(flow, AXIS, **DENSE_CASES[request.param])
     n = ops.size
     A0, A1, A2 = (A.toarray() for A in (ops.A0, ops.A1, ops.A2))
     I, Z = np.eye(n), np.zeros((n, n))
     lam = sla.eigvals(np.block([[A1, A0], [I, Z]]), np.block([[A2, Z], [Z, I]]))
-    return lam[np.isfinite(lam)]
+    return ops, lam[np.isfinite(lam)]
 
 
 @pytest.fixture(scope="module")
@@ -78,11 +92,11 @@ def rel_err(Y, Yref):
 
 @pytest.mark.parametrize("region, shift", [(ROM1, None), (ROM2_BOX, ROM2_SHIFT), (box(-0.6, 0.0, -0.3, 0.3), None)],
                          ids=["rom1-circle", "rom2-box", "box-on-real-axis"])
-def test_krylov_region_equals_dense_qz(ops, dense_eigenvalues, region, shift):
+def test_krylov_region_equals_dense_qz(dense_case, region, shift):
+    ops, ref = dense_case
     spec = airfoil_rom.spectrum(ops, region, shift)
     assert spec.complete, spec.reason
     lam = np.asarray(spec.eigenvalues)
-    ref = dense_eigenvalues
     # dense eigenvalues clearly inside (away from the edge, where rounding decides) must all be found ...
     near_edge = 1e-6
     if hasattr(region, "radius"):
@@ -109,10 +123,10 @@ def test_krylov_region_equals_dense_qz(ops, dense_eigenvalues, region, shift):
     assert np.abs(Mx - np.eye(len(lam))).max() < 1e-6
 
 
-def test_counts_and_conjugate_symmetry(ops, dense_eigenvalues):
+def test_counts_and_conjugate_symmetry(dense_case):
+    ops, ref = dense_case
     spec = airfoil_rom.spectrum(ops, circle(0.0, 0.0, 2.0), left=False)
     assert spec.complete
-    ref = dense_eigenvalues
     for r in (1.0, 2.0):
         rim = np.abs(np.abs(ref) - r) < 1e-9
         assert not np.any(rim)

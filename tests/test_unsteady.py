@@ -84,9 +84,13 @@ def test_operators_equal_complex_step_transonic(transonic_sym):
             assert np.max(np.abs(A @ r - ref)) <= 1e-6 * np.max(np.abs(ref))
 
 
-def test_a0_is_the_steady_jacobian(subsonic):
-    """A0 restricted to steady states (every wake jump equal) is the steady Jacobian."""
-    ops = unsteady.linearise(subsonic, 0.25)
+@pytest.mark.parametrize("far_field", ["local", "layer"])
+def test_a0_is_the_steady_jacobian(subsonic, far_field):
+    """A0 restricted to steady states (every wake jump equal) is the steady Jacobian. With the absorbing layer this
+    holds on every row but those of the outer circle, where the layer's elements replace the far-field boundary
+    integral (the steady solution keeps its far field; at omega = 0 the layer is the grid continued by a real
+    stretching, core.absorbing_layer)."""
+    ops = unsteady.linearise(subsonic, 0.25, far_field=far_field)
     n = subsonic.disc.n
     m = ops.system.wake.m
     import scipy.sparse as sp
@@ -96,8 +100,13 @@ def test_a0_is_the_steady_jacobian(subsonic):
     E = sp.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(ops.size, n + 1))
     J = steady.jacobian(subsonic.disc, subsonic.U, subsonic.flow)
     A0E = (ops.A0 @ E).tocsr()
-    assert abs(A0E[: n + 1] - J).max() <= 1e-10 * abs(J).max()
-    assert abs(A0E[n + 1 :]).max() <= 1e-12
+    keep = np.ones(n + 1, bool)
+    if far_field == "layer":
+        keep[subsonic.disc.outer] = False
+        assert abs(A0E[: n + 1][~keep] - J[~keep]).max() > 1e-3 * abs(J).max()
+    assert abs(A0E[: n + 1][keep] - J[keep]).max() <= 1e-10 * abs(J).max()
+    if far_field == "local":
+        assert abs(A0E[n + 1 :]).max() <= 1e-12
 
 
 @pytest.mark.parametrize("kind", ["plunge", "pitch"])

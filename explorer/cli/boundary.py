@@ -30,6 +30,7 @@ from eigenfoil.core.geometry import AirfoilError
 from eigenfoil.core.grid import GridError, make_ogrid, parse_grid
 
 from .common import (
+    add_far_field_argument,
     MAX_RADIUS,
     InputError,
     add_rom_arguments,
@@ -67,6 +68,7 @@ def add_parser(sub) -> None:
     bd.add_argument("--grid", default="129x51", metavar="NIxNJ", help="O-grid (default 129x51)")
     bd.add_argument("--radius", type=float, default=10.0, metavar="R", help="outer radius in chords (default 10)")
     bd.add_argument("--max-iter", type=int, default=None, metavar="N", help="Newton steps per continuation stage")
+    add_far_field_argument(bd)
     add_structure_arguments(bd)
     add_rom_arguments(bd)
     bd.add_argument("--scheduler", default=None, metavar="ADDRESS",
@@ -109,7 +111,8 @@ def cmd_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
     if not out.parent.is_dir():
         raise InputError(f"argument -o: the folder {out.parent} does not exist")
     scheduler = args.scheduler or os.environ.get(SCHEDULER_ENV) or None
-    case = BoundarySpec(foil, alpha, section, (ni, nj), radius, states, shift, u_max, max_iter=args.max_iter)
+    case = BoundarySpec(foil, alpha, section, (ni, nj), radius, states, shift, u_max, max_iter=args.max_iter,
+                        far_field=args.far_field)
     bar = _Bar(stderr) if isatty(stderr) else None
 
     def progress(done, total, row):

@@ -28,6 +28,7 @@ from typing import Callable, TextIO
 import numpy as np
 from eigenfoil.core.airfoil_rom import DEFAULT_STATES, ROMWarning
 from eigenfoil.core.airfoil_rom import parse_region as make_region
+from eigenfoil.core.conventions import FAR_FIELDS
 from eigenfoil.core.full_potential import check_condition
 from eigenfoil.core.geometry import AirfoilError, load_airfoil
 from eigenfoil.core.grid import GridError, make_ogrid, parse_grid
@@ -122,6 +123,17 @@ def add_case_arguments(p: argparse.ArgumentParser) -> None:
                    help="at most N Newton steps per Mach-continuation stage (default: the solver's, 40)")
 
 
+FAR_FIELD_HELP = ("far field of the unsteady flow: layer (default; an absorbing layer beyond the outer circle lets "
+                  "every wave out, so the answer does not depend on --radius) or local (the one-way condition on "
+                  "the outer circle itself, the paper's)")
+
+
+def add_far_field_argument(p: argparse.ArgumentParser) -> None:
+    """--far-field NAME (core.conventions.FAR_FIELDS; the default first), for every command that linearises."""
+    p.add_argument("--far-field", default=FAR_FIELDS[0], choices=FAR_FIELDS, metavar="|".join(FAR_FIELDS),
+                   help=FAR_FIELD_HELP)
+
+
 def finite(name: str, value: float) -> float:
     """``value`` if it is a finite number, else the InputError of option ``name``."""
     if not math.isfinite(value):
@@ -144,6 +156,7 @@ class FlowCase:
     mach: float
     alpha: float
     max_iter: int | None
+    far_field: str = FAR_FIELDS[0]  # of the linearised flow
 
     def describe(self) -> str:
         """'NAME at M = .., alpha = .. deg on NIxNJ'."""
@@ -167,7 +180,7 @@ def flow_case(args: argparse.Namespace) -> FlowCase:
         grid = make_ogrid(foil, ni, nj, radius)
     except (AirfoilError, GridError, ValueError) as exc:
         raise InputError(one_line(exc)) from None
-    return FlowCase(foil, grid, mach, alpha, args.max_iter)
+    return FlowCase(foil, grid, mach, alpha, args.max_iter, getattr(args, "far_field", FAR_FIELDS[0]))
 
 
 def check_motion(args: argparse.Namespace) -> tuple[str, float]:
@@ -309,7 +322,7 @@ def solve_and_linearise(case: FlowCase, axis: float, progress) -> tuple[SteadyFl
     if progress:
         progress.show(f"linearising about the steady flow ({flow.n_unknowns} steady unknowns), pitch axis x/c = "
                       f"{axis:g}")
-    return flow, linearise(flow, axis)
+    return flow, linearise(flow, axis, far_field=case.far_field)
 
 
 def emit(args: argparse.Namespace, stdout: TextIO, result: dict, text: Callable[[dict], str]) -> int:

@@ -24,6 +24,7 @@ from eigenfoil.core.eigenmodes import Box, Circle, blas_threads
 
 from .common import (
     add_case_arguments,
+    add_far_field_argument,
     add_region_arguments,
     add_shift_argument,
     emit,
@@ -52,6 +53,7 @@ def add_parser(sub) -> None:
     """Register ``eigenfoil eigen`` on the subparsers ``sub``."""
     ep = sub.add_parser(NAME, help=HELP, description=DESCRIPTION, epilog=EPILOG)
     add_case_arguments(ep)
+    add_far_field_argument(ep)
     add_shift_argument(ep, "default: the centre of the circle or box, 0 for --count")
     add_region_arguments(ep, required=True, with_count=True)
     ep.add_argument("--json", action="store_true",

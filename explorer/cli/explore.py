@@ -23,7 +23,7 @@ from eigenfoil.core.grid import GridError, parse_grid
 
 from ..analysis import CaseSpec, RomSpec, section_for
 from ..app import Explorer
-from .common import InputError, airfoil, one_line
+from .common import InputError, add_far_field_argument, airfoil, one_line
 
 NAME = "explore"
 HELP = "serve the browser explorer of a case (viser): live ROM, root locus and flutter"
@@ -45,6 +45,7 @@ def add_parser(sub) -> None:
                    help="typical-section preset (default isogai-a: a = -2, x_alpha = 1.8, r_alpha^2 = 3.48, mu = 60)")
     p.add_argument("--grid", default="129x51", metavar="NIxNJ", help="O-grid nodes (default 129x51)")
     p.add_argument("--radius", type=float, default=10.0, metavar="R", help="outer radius in chords (default 10)")
+    add_far_field_argument(p)
     p.add_argument("--method", default="arnoldi", choices=ROM_METHODS + tuple(ROM_ALIASES), metavar="arnoldi|eigen",
                    help="initial ROM method (eigenmode: the older spelling of eigen)")
     p.add_argument("--states", type=int, default=40, metavar="K", help="initial Arnoldi-Ritz states (default 40)")
@@ -86,7 +87,8 @@ def _specs(args):
         raise InputError(f"{exc}") from None
     if not 2 <= args.states <= 160:
         raise InputError(f"argument --states: 2..160 (the explorer's slider range), got {args.states}")
-    return CaseSpec(args.airfoil, float(args.mach), float(args.alpha), grid, float(args.radius), args.structure), rom
+    return CaseSpec(args.airfoil, float(args.mach), float(args.alpha), grid, float(args.radius), args.structure,
+                    far_field=args.far_field), rom
 
 
 def cmd_explore(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:

@@ -32,6 +32,7 @@ from eigenfoil.core.unsteady import linearise
 from .common import (
     InputError,
     add_case_arguments,
+    add_far_field_argument,
     add_rom_arguments,
     add_structure_arguments,
     emit,
@@ -60,6 +61,7 @@ def add_parser(sub) -> None:
     """Register ``flutter`` on the subparsers ``sub``."""
     fl = sub.add_parser(NAME, help=HELP, description=DESCRIPTION, epilog=EPILOG)
     add_case_arguments(fl)
+    add_far_field_argument(fl)
     add_structure_arguments(fl)
     fl.add_argument("--method", default="rom", choices=("rom", "vg"),
                     help="rom: root locus of the Arnoldi-Ritz model (default); vg: V-g from the direct response")
@@ -119,7 +121,8 @@ def _flutter_rom(case, section, states, shift, u_max, with_locus, progress):
     try:
         c = run_case(case.foil, case.mach, case.alpha, grid_object=case.grid,
                      section=section, states=states, shift=shift, u_bar=u_bar_grid(section, u_max), progress=report,
-                     steady_options={} if case.max_iter is None else {"max_iter": case.max_iter})
+                     steady_options={} if case.max_iter is None else {"max_iter": case.max_iter},
+                     far_field=case.far_field)
     except ConvergenceError as exc:
         raise no_convergence(case, exc) from None
     loc, f = c.locus, c.flutter
@@ -154,7 +157,7 @@ def _flutter_vg(case, section, omega, with_locus, progress):
     t1 = time.perf_counter()
     if progress:
         progress.show(f"linearising about the elastic axis x = {section.elastic_axis:g}")
-    ops = linearise(flow, section.elastic_axis)
+    ops = linearise(flow, section.elastic_axis, far_field=case.far_field)
     t2 = time.perf_counter()
     if progress:
         progress.show(f"V-g: direct response at {omega.size} frequencies and the refinement of the g = 0 crossing")

@@ -37,6 +37,7 @@ from .. import recording as R
 from ..blueprint import boundary_blueprint, bounds_of, case_blueprint
 from ..viewer import ViewerError, WebViewer
 from .common import (
+    add_far_field_argument,
     EXIT_OK,
     InputError,
     add_port_arguments,
@@ -97,6 +98,7 @@ def _add_record_arguments(p, required: bool, boundary: bool = False) -> None:
     p.add_argument("--grid", default="129x51", metavar="NIxNJ", help="O-grid nodes around x outward (default 129x51)")
     p.add_argument("--radius", type=float, default=10.0, metavar="R", help="outer radius in chords (default 10)")
     p.add_argument("--max-iter", type=int, default=None, metavar="N", help="Newton steps per continuation stage")
+    add_far_field_argument(p)
     add_structure_arguments(p)
     add_rom_arguments(p)
     add_region_arguments(p, required=False, with_count=True)
@@ -234,7 +236,7 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
             try:
                 case = run_case(case_in.foil, case_in.mach, case_in.alpha, grid_object=case_in.grid,
                                 section=section, states=states, shift=shift, u_bar=u_bar, progress=progress,
-                                steady_options=steady_options)
+                                steady_options=steady_options, far_field=case_in.far_field)
             except ConvergenceError as exc:
                 raise no_convergence(case_in, exc) from None
             except ValueError as exc:
@@ -378,7 +380,7 @@ def cmd_record_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO
     except ValueError as exc:
         raise InputError(f"argument --mach: {one_line(exc)}") from None
     bcase = BoundarySpec(case_in.foil, case_in.alpha, section, tuple(case_in.grid.shape), case_in.grid.radius, states,
-                         shift, u_max, max_iter=args.max_iter)
+                         shift, u_max, max_iter=args.max_iter, far_field=case_in.far_field)
     u_bar = u_bar_grid(bcase.section, bcase.u_hi, bcase.u_points)  # as core.flutter_boundary.compute_point
     with sigterm_as_interrupt():
         return _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, time.perf_counter())
@@ -428,7 +430,7 @@ def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_st
                 try:
                     case = run_case(bcase.airfoil, m, bcase.alpha, grid=tuple(bcase.grid), radius=bcase.radius,
                                     section=bcase.section, states=bcase.states, shift=bcase.shift, u_bar=u_bar,
-                                    steady_options=opts)
+                                    steady_options=opts, far_field=bcase.far_field)
                 except ConvergenceError as exc:
                     case, point["status"], message = None, "no-convergence", one_line(exc)
                 except (ValueError, ArithmeticError, np.linalg.LinAlgError, RuntimeError) as exc:

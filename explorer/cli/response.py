@@ -33,6 +33,7 @@ from .common import (
     MAX_STATES,
     InputError,
     add_case_arguments,
+    add_far_field_argument,
     add_region_arguments,
     add_shift_argument,
     check_motion,
@@ -64,6 +65,7 @@ def add_parser(sub) -> None:
     """Register ``response`` on the subparsers ``sub``."""
     rs = sub.add_parser(NAME, help=HELP, description=DESCRIPTION, epilog=EPILOG)
     add_case_arguments(rs)
+    add_far_field_argument(rs)
     rs.add_argument("--motion", required=True, metavar="pitch|plunge",
                     help="pitch (per radian, nose-up about --axis) or plunge (per unit h/c, positive down)")
     rs.add_argument("--axis", type=float, default=0.25, metavar="X",
