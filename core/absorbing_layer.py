@@ -64,10 +64,14 @@ the wake beyond the end (strength g - g_end), the Robin condition on the rest an
 is exact: the layer is then a real stretching, and the steady perturbation field is that of the grid extended to R~
 with the far field there. At w > alpha what reaches the end of the layer has been damped.
 
-Measured (benchmarks/far_field.py; 129 x 51, R = 10): the layer's own discretisation error, against the same
-layer refined to 32 cells over 10 chords, 0.04 % in the pitch c_l of NACA 0002 at M 0.8, omega_bar 0.257 (8 cells
-over 5 chords at four Gauss points each: 0.17 %); the defaults add (ni - 1) cells layer nodes, 4 auxiliary
-unknowns per layer element and one per layer wake segment (N = 16862 instead of 6601; 8654 after the elimination).
+Measured (benchmarks/far_field.py; 129 x 51, R = 10, against the same grid continued to R = 40 with the layer
+there): the frequency response of NACA 0006 at M 0.5 and 0.7 and NACA 64A010 at M 0.79 (alpha 0 and 1) within
+0.50 % in |c_l| and |c_m| and 0.45 degree over 0.05 <= omega_bar <= 2 (the local far field on the outer circle:
+7.5 % and 5.2 degrees), Isogai A flutter points within 0.42 % (local: 14.5 %). The layer's own discretisation error,
+against the same layer refined to 32 cells over 10 chords: 0.04 % in the pitch c_l of NACA 0002 at M 0.8, omega_bar
+0.257 (8 cells over 5 chords: 0.17 %). The defaults add (ni - 1) cells layer nodes, 4 auxiliary unknowns per layer
+element and one per layer wake segment (N = 16862 instead of 6601; 8654 after their elimination, which
+core.sparse_lu does before each LU).
 """
 from __future__ import annotations
 
@@ -107,6 +111,7 @@ class LayerSpec:
         return self.sigma * u**self.power, self.sigma * self.thickness / (self.power + 1.0) * u ** (self.power + 1.0)
 
     def radii(self, R: float) -> np.ndarray:
+        """The ring radii R, R + D / cells, ..., R + D (cells + 1 values)."""
         return R + self.thickness * np.arange(self.cells + 1) / self.cells
 
 
@@ -136,6 +141,7 @@ class AbsorbingLayer:
 
     @property
     def cells(self) -> int:
+        """Radial cells of the layer."""
         return self.spec.cells
 
     @property

@@ -10,11 +10,13 @@
   pitch axis; reference length c. Unsteady coefficients are complex amplitudes per unit motion.
 * Reduced-order methods: ROM_METHODS, with the older spellings of ROM_ALIASES accepted everywhere.
 * Far fields of the unsteady flow: FAR_FIELDS, the first the default -- "layer" (the absorbing layer beyond the outer
-  circle, core.absorbing_layer) and "local" (the one-way condition on the outer circle itself, core.far_field).
+  circle, core.absorbing_layer) and "local" (the one-way condition on the outer circle itself, core.far_field) --
+  except for analyses that compute every eigenmode of a region of the complex plane, whose default is
+  EIGEN_FAR_FIELD ("local": the layer's own modes would crowd such a region).
 """
 from __future__ import annotations
 
-__all__ = ["MOTIONS", "OUTPUTS", "ROM_METHODS", "ROM_ALIASES", "ROM_NAMES", "rom_method", "FAR_FIELDS", "far_field_name"]
+__all__ = ["MOTIONS", "OUTPUTS", "ROM_METHODS", "ROM_ALIASES", "ROM_NAMES", "rom_method", "FAR_FIELDS", "EIGEN_FAR_FIELD", "far_field_name"]
 
 MOTIONS = ("plunge", "pitch")
 OUTPUTS = ("cl", "cm")
@@ -35,6 +37,12 @@ def rom_method(name: str) -> str:
 
 #: Far fields of the linearised unsteady flow, the default first.
 FAR_FIELDS = ("layer", "local")
+#: The default far field of the analyses that compute every eigenmode in a region (the eigen command, the eigenmode
+#: model, recordings and the explorer, which show spectra): the absorbing layer adds four auxiliary unknowns per layer
+#: element whose eigenvalues lie on and near the negative real axis from -0.1 to about -4.7, hundreds of them within
+#: |lambda - 0.5j| < 0.8 on 33 x 13 already (the paper's ROM1 circle), so that a region near the origin holds mostly
+#: the layer's modes. The Arnoldi-Ritz model and the direct response do not see them.
+EIGEN_FAR_FIELD = "local"
 
 
 def far_field_name(name: str) -> str:

@@ -30,15 +30,16 @@ convect the jump with the mean flow, ``dg/dt + Ubar dg/ds = 0``, by the box sche
 O((w tau_k)^3); the exact solution is g(s) = g_0 exp(-j w int ds / Ubar)). At w = 0 every g_k equals g_0 and the system
 reduces to the steady Jacobian with its single circulation column.
 
-Far field (``far_field``). "local": the far field of :mod:`core.far_field` closes the weak form on the outer circle,
+Far field (``far_field``, one of core.conventions.FAR_FIELDS; "layer" is the default). "local": the far field of :mod:`core.far_field` closes the weak form on the outer circle,
 as in the steady problem (a compressible vortex plus the wake's doublet sheet, a Robin condition on the rest and a
 one-way term); its reflections made the flutter point depend on the outer radius (Isogai A on NACA 0002 at M 0.7:
-speed index 1.442 at R = 10, 1.640 at R = 40). "layer": the perfectly matched layer of :mod:`core.absorbing_layer`
+speed index 1.442 at R = 10, 1.637 at R = 40). "layer": the perfectly matched layer of :mod:`core.absorbing_layer`
 beyond the outer circle, in which the disturbance and the wake are damped, closed by that far field at its end; the
 layer adds nodes and auxiliary unknowns after the wake jumps (``v = [phi ; g ; layer nodes ; auxiliary]``), its
 operators act on the perturbation (K adds ``P0 (V - Vbar) + P1 Vdot``, M adds ``-P2 Vdot``), and at w = 0 it is a real
 stretching of the grid (A0 is the steady Jacobian on every row but the outer circle's). The direct solves
-(:meth:`LinearOperators.factor`) eliminate its auxiliary unknowns before the LU.
+(:meth:`LinearOperators.factor`) and the pencil's factors eliminate its auxiliary unknowns before the LU; with it the
+flutter point is the same at R = 10 and 40 within 0.42 % (speed index 1.629 / 1.630 in that case).
 
 The element matrices are exact derivatives of the element functions, taken by the complex step per local degree of
 freedom (vectorised over elements; no truncation error), so every term of the strained-grid ALE form, the upwinding
@@ -357,6 +358,11 @@ class LinearOperators:
     def size(self) -> int:
         """Order N of the full-order model (7)."""
         return self.A0.shape[0]
+
+    @property
+    def far_field(self) -> str:
+        """The far field of these operators (one of core.conventions.FAR_FIELDS)."""
+        return "local" if self.system.layer is None else "layer"
 
     @property
     def steady(self) -> SteadyFlow:

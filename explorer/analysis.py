@@ -26,7 +26,7 @@ from typing import Any, Callable
 import numpy as np
 from eigenfoil.core import aeroelastic as ae
 from eigenfoil.core import airfoil_rom
-from eigenfoil.core.conventions import FAR_FIELDS, MOTIONS, ROM_NAMES, rom_method
+from eigenfoil.core.conventions import EIGEN_FAR_FIELD, MOTIONS, ROM_NAMES, rom_method
 from eigenfoil.core.eigenmodes import blas_threads, count, eigenmodes
 from eigenfoil.core.geometry import load_airfoil
 from eigenfoil.core.grid import make_ogrid
@@ -58,7 +58,7 @@ class CaseSpec:
     radius: float = 10.0
     structure: str = "isogai-a"
     axis: float | None = None  # pitch axis and moment reference of the aerodynamic model; None: the elastic axis
-    far_field: str = FAR_FIELDS[0]  # of the linearised flow (core.conventions)
+    far_field: str = EIGEN_FAR_FIELD  # of the linearised flow (core.conventions: the explorer shows spectra)
 
     @property
     def pitch_axis(self) -> float:

@@ -28,7 +28,7 @@ from typing import Callable, TextIO
 import numpy as np
 from eigenfoil.core.airfoil_rom import DEFAULT_STATES, ROMWarning
 from eigenfoil.core.airfoil_rom import parse_region as make_region
-from eigenfoil.core.conventions import FAR_FIELDS
+from eigenfoil.core.conventions import EIGEN_FAR_FIELD, FAR_FIELDS
 from eigenfoil.core.full_potential import check_condition
 from eigenfoil.core.geometry import AirfoilError, load_airfoil
 from eigenfoil.core.grid import GridError, make_ogrid, parse_grid
@@ -123,15 +123,18 @@ def add_case_arguments(p: argparse.ArgumentParser) -> None:
                    help="at most N Newton steps per Mach-continuation stage (default: the solver's, 40)")
 
 
-FAR_FIELD_HELP = ("far field of the unsteady flow: layer (default; an absorbing layer beyond the outer circle lets "
-                  "every wave out, so the answer does not depend on --radius) or local (the one-way condition on "
-                  "the outer circle itself, the paper's)")
+FAR_FIELD_HELP = ("far field of the unsteady flow: layer (an absorbing layer beyond the outer circle lets every wave "
+                  "out, so the answer does not depend on --radius) or local (the one-way condition on the outer "
+                  "circle itself, the paper's)")
 
 
-def add_far_field_argument(p: argparse.ArgumentParser) -> None:
-    """--far-field NAME (core.conventions.FAR_FIELDS; the default first), for every command that linearises."""
-    p.add_argument("--far-field", default=FAR_FIELDS[0], choices=FAR_FIELDS, metavar="|".join(FAR_FIELDS),
-                   help=FAR_FIELD_HELP)
+def add_far_field_argument(p: argparse.ArgumentParser, default: str | None = FAR_FIELDS[0], note: str = "") -> None:
+    """--far-field NAME (core.conventions.FAR_FIELDS), for every command that linearises; ``default`` None: the
+    command decides (``note`` says how)."""
+    said = note or f"default {default}" + (" (this command computes eigenmodes of a region: the layer's own modes "
+                                           "would crowd it)" if default == EIGEN_FAR_FIELD else "")
+    p.add_argument("--far-field", default=default, choices=FAR_FIELDS, metavar="|".join(FAR_FIELDS),
+                   help=f"{FAR_FIELD_HELP}; {said}")
 
 
 def finite(name: str, value: float) -> float:
@@ -180,7 +183,7 @@ def flow_case(args: argparse.Namespace) -> FlowCase:
         grid = make_ogrid(foil, ni, nj, radius)
     except (AirfoilError, GridError, ValueError) as exc:
         raise InputError(one_line(exc)) from None
-    return FlowCase(foil, grid, mach, alpha, args.max_iter, getattr(args, "far_field", FAR_FIELDS[0]))
+    return FlowCase(foil, grid, mach, alpha, args.max_iter, getattr(args, "far_field", None) or FAR_FIELDS[0])
 
 
 def check_motion(args: argparse.Namespace) -> tuple[str, float]:
@@ -369,7 +372,7 @@ def format_linearised_case(r: dict) -> list[str]:
     return [
         f"airfoil   {r['airfoil']}",
         f"grid      {ni}x{nj} O-grid, outer radius {r['radius']:g} chords, {r['n_unknowns']} unknowns "
-        "(linearised system)",
+        f"(linearised system, far field {r.get('far_field', 'layer')})",
         f"flow      M = {r['mach']:g}, alpha = {r['alpha']:g} deg (steady solve {r['steady_seconds']:.2f} s, "
         f"linearise {r['linearise_seconds']:.2f} s)",
     ]

@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import math
 
+from eigenfoil.core.conventions import EIGEN_FAR_FIELD
 from eigenfoil.core import airfoil_rom
 from eigenfoil.core.eigenmodes import Box, Circle, blas_threads
 
@@ -53,7 +54,7 @@ def add_parser(sub) -> None:
     """Register ``eigenfoil eigen`` on the subparsers ``sub``."""
     ep = sub.add_parser(NAME, help=HELP, description=DESCRIPTION, epilog=EPILOG)
     add_case_arguments(ep)
-    add_far_field_argument(ep)
+    add_far_field_argument(ep, EIGEN_FAR_FIELD)
     add_shift_argument(ep, "default: the centre of the circle or box, 0 for --count")
     add_region_arguments(ep, required=True, with_count=True)
     ep.add_argument("--json", action="store_true",
@@ -113,7 +114,7 @@ def cmd_eigen(args: argparse.Namespace, stdout, stderr) -> int:
     lam = spec.eigenvalues
     result = plain({
         "airfoil": case.foil.name, "mach": flow.mach, "alpha": flow.alpha_deg, "grid": list(flow.grid.shape),
-        "radius": flow.grid.radius, "n_unknowns": ops.size, "shift": [spec.sigma.real, spec.sigma.imag],
+        "radius": flow.grid.radius, "far_field": ops.far_field, "n_unknowns": ops.size, "shift": [spec.sigma.real, spec.sigma.imag],
         "region": _region_json(region), "region_text": region.describe(),
         "eigenvalues": [[float(z.real), float(z.imag)] for z in lam],
         "residuals": spec.residuals, "residuals_abs": spec.residuals_abs,

@@ -16,7 +16,7 @@ import signal
 import threading
 from typing import TextIO
 
-from eigenfoil.core.conventions import ROM_ALIASES, ROM_METHODS
+from eigenfoil.core.conventions import EIGEN_FAR_FIELD, ROM_ALIASES, ROM_METHODS
 from eigenfoil.core.full_potential import check_condition
 from eigenfoil.core.geometry import AirfoilError
 from eigenfoil.core.grid import GridError, parse_grid
@@ -45,7 +45,7 @@ def add_parser(sub) -> None:
                    help="typical-section preset (default isogai-a: a = -2, x_alpha = 1.8, r_alpha^2 = 3.48, mu = 60)")
     p.add_argument("--grid", default="129x51", metavar="NIxNJ", help="O-grid nodes (default 129x51)")
     p.add_argument("--radius", type=float, default=10.0, metavar="R", help="outer radius in chords (default 10)")
-    add_far_field_argument(p)
+    add_far_field_argument(p, EIGEN_FAR_FIELD)
     p.add_argument("--method", default="arnoldi", choices=ROM_METHODS + tuple(ROM_ALIASES), metavar="arnoldi|eigen",
                    help="initial ROM method (eigenmode: the older spelling of eigen)")
     p.add_argument("--states", type=int, default=40, metavar="K", help="initial Arnoldi-Ritz states (default 40)")

@@ -108,7 +108,8 @@ def cmd_flutter(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int
 def _case_json(case, flow, section):
     ni, nj = flow.grid.shape
     return {"airfoil": case.foil.name, "mach": flow.mach, "alpha": flow.alpha_deg, "grid": [ni, nj],
-            "radius": flow.grid.radius, "structure": structure_json(section), "steady_cl": flow.cl}
+            "radius": flow.grid.radius, "far_field": case.far_field, "structure": structure_json(section),
+            "steady_cl": flow.cl}
 
 
 def _flutter_rom(case, section, states, shift, u_max, with_locus, progress):

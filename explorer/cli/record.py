@@ -24,6 +24,7 @@ import time
 from typing import TextIO
 
 import numpy as np
+from eigenfoil.core.conventions import EIGEN_FAR_FIELD
 from eigenfoil.core import airfoil_rom
 from eigenfoil.core.aeroelastic import u_bar_grid
 from eigenfoil.core.eigenmodes import blas_threads, circle, eigenmodes
@@ -98,7 +99,7 @@ def _add_record_arguments(p, required: bool, boundary: bool = False) -> None:
     p.add_argument("--grid", default="129x51", metavar="NIxNJ", help="O-grid nodes around x outward (default 129x51)")
     p.add_argument("--radius", type=float, default=10.0, metavar="R", help="outer radius in chords (default 10)")
     p.add_argument("--max-iter", type=int, default=None, metavar="N", help="Newton steps per continuation stage")
-    add_far_field_argument(p)
+    add_far_field_argument(p, EIGEN_FAR_FIELD)
     add_structure_arguments(p)
     add_rom_arguments(p)
     add_region_arguments(p, required=False, with_count=True)
@@ -284,7 +285,8 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
             timings["recording (logging so far)"] = clock.seconds
             params = {
                 "airfoil": case.airfoil, "Mach": f"{flow.mach:g}", "alpha (deg)": f"{flow.alpha_deg:g}",
-                "grid": f"{ni}x{nj}, outer radius {flow.grid.radius:g} chords, {ops.size} unknowns",
+                "grid": f"{ni}x{nj}, outer radius {flow.grid.radius:g} chords, {ops.size} unknowns, far field "
+                        f"{ops.far_field}",
                 "steady": f"c_l {flow.cl:.4f}, c_d {flow.cd:.5f}, c_m(c/4) {flow.cm(0.25):.4f}, max Mach "
                           f"{flow.max_mach:.3f}, {flow.iterations} Newton steps, shocks "
                           + (", ".join(f"{s['surface']} x/c {s['x']:.3f}" for s in flow.shocks) or "none"),

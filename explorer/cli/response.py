@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import TextIO
 
 from eigenfoil.core import airfoil_rom
-from eigenfoil.core.conventions import ROM_ALIASES, rom_method
+from eigenfoil.core.conventions import EIGEN_FAR_FIELD, FAR_FIELDS, ROM_ALIASES, rom_method
 from eigenfoil.core.eigenmodes import blas_threads
 from eigenfoil.core.files import atomic_write
 from eigenfoil.core.reductors import model_bytes
@@ -65,7 +65,8 @@ def add_parser(sub) -> None:
     """Register ``response`` on the subparsers ``sub``."""
     rs = sub.add_parser(NAME, help=HELP, description=DESCRIPTION, epilog=EPILOG)
     add_case_arguments(rs)
-    add_far_field_argument(rs)
+    add_far_field_argument(rs, None, "default layer, and local with --method eigen (the eigenmodes of a "
+                           "region: the layer's own modes would crowd it)")
     rs.add_argument("--motion", required=True, metavar="pitch|plunge",
                     help="pitch (per radian, nose-up about --axis) or plunge (per unit h/c, positive down)")
     rs.add_argument("--axis", type=float, default=0.25, metavar="X",
@@ -199,6 +200,8 @@ def cmd_response(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
     """Run ``eigenfoil response``; returns the exit code."""
     if args.method != "direct":
         args.method = rom_method(args.method)  # an alias (eigenmode) as its one spelling
+    if args.far_field is None:
+        args.far_field = EIGEN_FAR_FIELD if args.method == "eigen" else FAR_FIELDS[0]
     motion, axis = check_motion(args)
     omega = parse_omega(args.omega)
     solve_response = RESPONSE_METHODS[args.method]
@@ -214,7 +217,7 @@ def cmd_response(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
     result = plain({
         "airfoil": case.foil.name, "mach": flow.mach, "alpha": flow.alpha_deg, **response.to_json(),
         "steady_seconds": flow.seconds, "linearise_seconds": ops.seconds, "n_unknowns": ops.size,
-        "grid": list(flow.grid.shape), "radius": flow.grid.radius,
+        "grid": list(flow.grid.shape), "radius": flow.grid.radius, "far_field": ops.far_field,
     })
     if options.get("save_model") is not None:
         result["saved_model"] = str(save_model(options["save_model"], response, result, version()))
