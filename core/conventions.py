@@ -41,7 +41,9 @@ FAR_FIELDS = ("layer", "local")
 #: model, recordings and the explorer, which show spectra): the absorbing layer adds four auxiliary unknowns per layer
 #: element whose eigenvalues lie on and near the negative real axis from -0.1 to about -4.7, hundreds of them within
 #: |lambda - 0.5j| < 0.8 on 33 x 13 already (the paper's ROM1 circle), so that a region near the origin holds mostly
-#: the layer's modes. The Arnoldi-Ritz model and the direct response do not see them.
+#: the layer's modes. Also the response's fixed-shift Arnoldi-Ritz models (about 0.5 + 0.5j over 0..2) use it: with
+#: the layer their error below omega_bar 0.2 grew tenfold (NACA 64A010 M 0.79, 37 and 73 states). The flutter
+#: models, whose shift is tuned to the flutter frequency, and the direct response use the layer.
 EIGEN_FAR_FIELD = "local"
 
 

@@ -228,15 +228,17 @@ CASE = ["--airfoil", "naca64a010", "--mach", str(MACH), "--alpha", str(ALPHA), "
 
 @pytest.mark.parametrize("argv, far_field", [
     (["response", "--motion", "pitch", "--omega", "0.5"], "layer"),
-    (["response", "--motion", "pitch", "--omega", "0.5", "--method", "arnoldi", "--states", "12"], "layer"),
+    (["response", "--motion", "pitch", "--omega", "0.5", "--method", "arnoldi", "--states", "12"], "local"),
+    (["response", "--motion", "pitch", "--omega", "0.5", "--method", "arnoldi", "--states", "12", "--far-field",
+      "layer"], "layer"),
     (["response", "--motion", "pitch", "--omega", "0.5", "--method", "eigen", "--circle", "0,0.5,0.5"], "local"),
     (["response", "--motion", "pitch", "--omega", "0.5", "--method", "eigen", "--circle", "0,0.5,0.3", "--far-field",
       "layer"], "layer"),
     (["eigen", "--count", "4"], "local"),
 ])
 def test_default_far_field_of_each_analysis(argv, far_field):
-    """The absorbing layer by default; the local far field where every eigenmode of a region is computed (the
-    eigenmode model, the eigen command: core.conventions.EIGEN_FAR_FIELD); --far-field overrides either. The JSON
+    """The absorbing layer for the direct response; the local far field for the response's reduced-order models and
+    the eigen command (core.conventions.EIGEN_FAR_FIELD); --far-field overrides either. The JSON
     says which, and its unknowns are those of that far field (the layer adds nodes and auxiliary unknowns)."""
     case = CASE[:-2]
     code, out, err = run([argv[0], *case, *argv[1:], "--json"])

@@ -65,8 +65,9 @@ def add_parser(sub) -> None:
     """Register ``response`` on the subparsers ``sub``."""
     rs = sub.add_parser(NAME, help=HELP, description=DESCRIPTION, epilog=EPILOG)
     add_case_arguments(rs)
-    add_far_field_argument(rs, None, "default layer, and local with --method eigen (the eigenmodes of a "
-                           "region: the layer's own modes would crowd it)")
+    add_far_field_argument(rs, None, "default layer for --method direct, local for the reduced-order "
+                           "models (the layer's own modes crowd a region near the origin, and a fixed-shift model over "
+                           "the band is far less accurate with them)")
     rs.add_argument("--motion", required=True, metavar="pitch|plunge",
                     help="pitch (per radian, nose-up about --axis) or plunge (per unit h/c, positive down)")
     rs.add_argument("--axis", type=float, default=0.25, metavar="X",
@@ -201,7 +202,7 @@ def cmd_response(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
     if args.method != "direct":
         args.method = rom_method(args.method)  # an alias (eigenmode) as its one spelling
     if args.far_field is None:
-        args.far_field = EIGEN_FAR_FIELD if args.method == "eigen" else FAR_FIELDS[0]
+        args.far_field = FAR_FIELDS[0] if args.method == "direct" else EIGEN_FAR_FIELD
     motion, axis = check_motion(args)
     omega = parse_omega(args.omega)
     solve_response = RESPONSE_METHODS[args.method]
