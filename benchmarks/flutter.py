@@ -10,9 +10,9 @@ agreement: NACA 64A010, alpha = 1 deg, Isogai case A at M = 0.75 and 0.8: flutte
     (core.flutter_case.flutter_rom, shift "auto") against V-g from the direct response
     (refined by Brent's method with direct solves), and the relative error of the ROM's Qhat near the flutter
     frequency (0.5 to 1.5 omega_bar_f). Prints a table and writes recordings/flutter_agreement.json.
-boundary: the 15-point boundaries (M = 0.5:0.85:0.025) of NACA 64A010 (alpha = 1 deg) and NACA 0012 (alpha = 0),
-    Isogai case A, on local Dask worker processes: wall time and the per-point split (steady, operators, ROM, root
-    locus); CSV in recordings/ (gitignored) and where the dip bottoms out.
+boundary: the 15-point boundaries (M = 0.5:0.85:15: 0.5 to 0.85 in steps of 0.025) of NACA 64A010 (alpha = 1 deg)
+    and NACA 0012 (alpha = 0), Isogai case A, on local Dask worker processes: wall time and the per-point split
+    (steady, operators, ROM, root locus); CSV in recordings/ (gitignored) and where the dip bottoms out.
 radius: the far-field tables of benchmarks/far_field.py (issue 14): response and flutter on the default grid
     against it extended to R 40, with either far field; the thin-airfoil limit; the cost of the layer.
 references: the Theodorsen check section with NACA 0006 at M = 0.1 (u_bar 2.184, omega/omega_alpha 0.649, V-g with
@@ -144,7 +144,7 @@ def boundary(args):
         if path.exists() and args.fresh:
             path.unlink()
         t0 = time.perf_counter()
-        rows = flutter_boundary(foil, alpha, "0.5:0.85:0.025", states=args.states, path=path, workers=args.workers,
+        rows = flutter_boundary(foil, alpha, "0.5:0.85:15", states=args.states, path=path, workers=args.workers,
                                 far_field=args.far_field,
                                 progress=lambda d, n, r: r and print(f"  {foil} M = {float(r['mach']):.3f} "
                                                                     f"{r['status']} {r['speed_index'] or ''}",

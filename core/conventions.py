@@ -11,10 +11,15 @@
 * Reduced-order methods: ROM_METHODS, with the older spellings of ROM_ALIASES accepted everywhere.
 * Far fields of the unsteady flow: FAR_FIELDS, the first the default -- "layer" (the absorbing layer beyond the outer
   circle, core.absorbing_layer) and "local" (the one-way condition on the outer circle itself, core.far_field).
+* Ranges of values in one word (--mach, --omega): ``start:stop:count``, inclusive as numpy.linspace, the count an
+  integer >= 2 (count_range) -- never a step.
 """
 from __future__ import annotations
 
-__all__ = ["MOTIONS", "OUTPUTS", "ROM_METHODS", "ROM_ALIASES", "ROM_NAMES", "rom_method", "FAR_FIELDS", "far_field_name"]
+import math
+
+__all__ = ["MOTIONS", "OUTPUTS", "ROM_METHODS", "ROM_ALIASES", "ROM_NAMES", "rom_method", "FAR_FIELDS", "far_field_name",
+           "count_range"]
 
 MOTIONS = ("plunge", "pitch")
 OUTPUTS = ("cl", "cm")
@@ -43,3 +48,47 @@ def far_field_name(name: str) -> str:
     if key not in FAR_FIELDS:
         raise ValueError(f"unknown far field {name!r}: choose {' or '.join(FAR_FIELDS)}")
     return key
+
+
+def count_range(spec: str, most: int, noun: str = "values") -> tuple[float, float, int]:
+    """(start, stop, count) of ``start:stop:count`` (the values numpy.linspace(start, stop, count), stop included),
+    the one reading of a:b:c of every option that takes a range (--mach, --omega). ValueError unless start and stop
+    are finite, different numbers and count an integer 2..most; a third field that is not an integer (the step of an
+    older --mach, e.g. 0.5:0.85:0.025) is refused, naming the count that step would have meant."""
+    parts = spec.split(":")
+    if len(parts) != 3:
+        raise ValueError(f"expected start:stop:count, got {spec!r}")
+    try:
+        start, stop = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise ValueError(f"start and stop of start:stop:count must be numbers, got {spec!r}") from None
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise ValueError(f"start and stop of start:stop:count must be finite numbers, got {spec!r}")
+    third = parts[2].strip()
+    try:
+        count = int(third)
+    except ValueError:
+        raise ValueError(f"the third field of start:stop:count is the number of {noun}, an integer >= 2, got "
+                         f"{third!r}{_step_hint(parts, start, stop, third, most)}") from None
+    if count < 2:
+        raise ValueError(f"the count of start:stop:count must be at least 2, got {count} (give a single value alone, "
+                         f"e.g. {parts[0].strip()})")
+    if count > most:
+        raise ValueError(f"at most {most} {noun}, got {count}")
+    if start == stop:
+        raise ValueError(f"start and stop of start:stop:count must differ, got {spec!r}")
+    return start, stop, count
+
+
+def _step_hint(parts, start: float, stop: float, third: str, most: int) -> str:
+    """'; for steps of H write a:b:N' when the third field reads as a step that divides stop - start, else ''."""
+    try:
+        step = float(third)
+    except ValueError:
+        return ""
+    if not (math.isfinite(step) and step > 0) or start == stop:
+        return ""
+    n = abs(stop - start) / step + 1
+    if abs(n - round(n)) > 1e-6 or not 2 <= round(n) <= most:
+        return ""
+    return f" (for steps of {third} write {parts[0].strip()}:{parts[1].strip()}:{round(n)})"

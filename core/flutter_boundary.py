@@ -33,7 +33,7 @@ import numpy as np
 
 from .aeroelastic import default_u_hi, rom_error_near_flutter, u_bar_grid
 from .airfoil_rom import DEFAULT_STATES
-from .conventions import FAR_FIELDS, far_field_name
+from .conventions import FAR_FIELDS, count_range, far_field_name
 from .eigenmodes import blas_threads
 from .files import atomic_write
 from .flutter_case import check_shift_or_auto, resolve_section, run_case
@@ -235,26 +235,21 @@ def _sort_file(path):
 # ----------------------------------------------------------------------------------------------------------------------
 
 def parse_mach(spec: str) -> np.ndarray:
-    """Mach numbers from ``start:stop:step`` (inclusive of stop within step/1000) or a comma list; ValueError for
-    anything else, or values outside 0 < M < 1."""
+    """Mach numbers from ``start:stop:count`` (inclusive, as numpy.linspace: 0.5:0.85:15 is 0.5, 0.525, ..., 0.85;
+    core.conventions.count_range, the reading of --omega too) or a comma list; ValueError for anything else (a
+    third field that is not an integer >= 2, e.g. the step 0.025, included), or values outside 0 < M < 1."""
+    malformed = f"expected start:stop:count (e.g. 0.5:0.85:15) or a comma list of Mach numbers, got {spec!r}"
     parts = spec.split(":")
-    try:
-        if len(parts) == 3:
-            a, b, h = (float(p) for p in parts)
-            if not all(math.isfinite(v) for v in (a, b, h)) or h <= 0 or b < a:
-                raise ValueError
-            n = int(math.floor((b - a) / h + 1e-3)) + 1
-            if n > MAX_POINTS:
-                raise ValueError(f"at most {MAX_POINTS} Mach numbers, got {n}")
-            vals = np.round(a + h * np.arange(n), 12)
-        elif len(parts) == 1:
+    if len(parts) == 3:
+        start, stop, count = count_range(spec, MAX_POINTS, "Mach numbers")
+        vals = np.round(np.linspace(start, stop, count), 12)
+    elif len(parts) == 1:
+        try:
             vals = np.array([float(v) for v in spec.split(",")])
-        else:
-            raise ValueError
-    except ValueError as exc:
-        extra = f": {exc}" if str(exc) else ""
-        raise ValueError(f"expected start:stop:step with step > 0 (e.g. 0.5:0.85:0.025) or a comma list of Mach "
-                         f"numbers, got {spec!r}{extra}") from None
+        except ValueError:
+            raise ValueError(malformed) from None
+    else:
+        raise ValueError(malformed)
     if vals.size == 0 or vals.size > MAX_POINTS:
         raise ValueError(f"give 1 to {MAX_POINTS} Mach numbers")
     if not np.all(np.isfinite(vals)) or np.any(vals <= 0) or np.any(vals >= 1):
@@ -405,7 +400,7 @@ def flutter_boundary(airfoil, alpha: float, machs, section="isogai-a", grid=(129
                      scheduler: str | None = None, workers: int | None = None, progress=None,
                      max_iter: int | None = None, far_field: str = FAR_FIELDS[0]) -> list[dict]:
     """Convenience wrapper of run_boundary: airfoil a name, file or Airfoil; section a preset name or TypicalSection;
-    machs an array or a 'start:stop:step' string; path None keeps the rows in memory only (no CSV)."""
+    machs an array or a 'start:stop:count' string (parse_mach); path None keeps the rows in memory only (no CSV)."""
     sec = resolve_section(section)
     m = parse_mach(machs) if isinstance(machs, str) else np.asarray(machs, float).ravel()
     check_condition(m, alpha)

@@ -219,11 +219,36 @@ def test_non_converged_steady_point_is_reported_in_its_row(small_boundary):
 
 
 def test_parse_mach():
-    np.testing.assert_allclose(parse_mach("0.5:0.85:0.025"), 0.5 + 0.025 * np.arange(15))
-    assert list(parse_mach("0.6,0.7")) == [0.6, 0.7]
-    for bad in ("0.5:0.85", "0.5:0.85:0", "0.8:0.5:0.1", "1.2", "0.5,0.5", "x", "0.5:0.9:-1"):
+    """a:b:c is start:stop:count (inclusive, as numpy.linspace), as --omega reads it; never a step."""
+    np.testing.assert_allclose(parse_mach("0.5:0.85:15"), 0.5 + 0.025 * np.arange(15), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(parse_mach("0.6:0.8:2"), [0.6, 0.8])
+    np.testing.assert_allclose(parse_mach("0.8:0.6:3"), [0.8, 0.7, 0.6])
+    assert list(parse_mach("0.6,0.7")) == [0.6, 0.7] and list(parse_mach("0.7")) == [0.7]
+    for bad in ("0.5:0.85", "0.5:0.85:0", "0.5:0.85:1", "0.8:0.5:0.1", "0.5:0.85:0.025", "0.5:0.85:15.0",
+                "0.5:0.85:1e1", "0.5:0.85:x", "0.5:0.5:3", "0.5:1.2:3", "0:0.8:3", "0.5:nan:3", "0.5:0.9:1001",
+                "1.2", "0.5,0.5", "x", "0.5:0.9:-1", "0.5:0.7:3:1"):
         with pytest.raises(ValueError):
             parse_mach(bad)
+    with pytest.raises(ValueError, match=r"number of Mach numbers, an integer >= 2, got '0.025' \(for steps of "
+                                         r"0.025 write 0.5:0.85:15\)"):
+        parse_mach("0.5:0.85:0.025")
+
+
+def test_cli_boundary_reads_mach_as_start_stop_count(tmp_path, monkeypatch):
+    """--mach 0.5:0.85:15 runs 15 points (it once read the third field as a step and ran one)."""
+    import eigenfoil.explorer.cli.boundary as bd
+
+    seen = {}
+
+    def fake_run_boundary(case, machs, out, **kwargs):
+        seen["machs"] = machs
+        return []
+
+    monkeypatch.setattr(bd, "run_boundary", fake_run_boundary)
+    code, out, err = cli("boundary", "--airfoil", "naca0012", "--alpha", "0", "--grid", "65x25", "--mach",
+                         "0.5:0.85:15", "-o", str(tmp_path / "b.csv"), "--workers", "0")
+    assert code == 0, err
+    np.testing.assert_allclose(seen["machs"], np.linspace(0.5, 0.85, 15))
 
 
 # ----------------------------------------------------------------------------------------------------------------------
@@ -281,6 +306,11 @@ def test_cli_flutter_bad_input(extra, text):
 @pytest.mark.parametrize("extra, text", [
     (["--mach", "0.5:0.9"], "--mach"),
     (["--mach", "0.5,1.1"], "--mach"),
+    (["--mach", "0.5:0.85:0.025"], "argument --mach: the third field of start:stop:count is the number of Mach "
+                                   "numbers, an integer >= 2, got '0.025' (for steps of 0.025 write 0.5:0.85:15)"),
+    (["--mach", "0.5:0.85:1"], "argument --mach: the count of start:stop:count must be at least 2, got 1"),
+    (["--mach", "0.5:0.85:2.5"], "argument --mach: the third field of start:stop:count is the number of Mach"),
+    (["--mach", "0.5:1.2:3"], "argument --mach: Mach numbers must lie in 0 < M < 1"),
     (["--mu", "0", "--mach", "0.5"], "--mu must be > 0"),
     (["--mach", "0.5", "--workers", "-1"], "--workers"),
 ])
@@ -289,6 +319,7 @@ def test_cli_boundary_bad_input_writes_nothing(tmp_path, extra, text):
     code, out, err = cli("boundary", "--airfoil", "naca0012", "--alpha", "0", "--grid", "65x25", "-o", str(out_csv),
                          *extra)
     assert code == 2 and out == "" and err.count("\n") == 1 and text in err, err
+    assert err.startswith("eigenfoil: error: ")
     assert not out_csv.exists()
 
 

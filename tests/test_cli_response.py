@@ -144,8 +144,7 @@ def test_comma_list_plunge_equals_the_api(api_plunge):
     ("0:2:41", np.linspace(0, 2, 41)),
     ("0:2:5", [0.0, 0.5, 1.0, 1.5, 2.0]),
     ("2:0:3", [2.0, 1.0, 0.0]),
-    ("0.5:0.5:1", [0.5]),
-    ("0.3:2:1", [0.3]),  # count 1 gives start, as numpy.linspace
+    ("0:2:2", [0.0, 2.0]),
     ("0.1,0.5,1", [0.1, 0.5, 1.0]),
     ("0.1, 0.5 ,1", [0.1, 0.5, 1.0]),
     ("0.7", [0.7]),
@@ -234,6 +233,10 @@ BAD = {
     "omega inf stop": response(omega="0:inf:5"),
     "omega nan stop, count 1": response(omega="0:nan:1"),
     "omega count zero": response(omega="0:2:0"),
+    "omega count one": response(omega="0.3:2:1"),  # a:b:c is start:stop:count with count >= 2, as --mach
+    "omega count one, equal ends": response(omega="0.5:0.5:1"),
+    "omega equal ends": response(omega="0.5:0.5:3"),
+    "omega step instead of count": response(omega="0:2:0.05"),
     "omega count negative": response(omega="0:2:-3"),
     "omega count not an integer": response(omega="0:2:4.5"),
     "omega two fields": response(omega="0:2"),
@@ -299,13 +302,16 @@ def test_bad_input_is_one_line_exit_2(no_heavy_work, args):
 
 @pytest.mark.parametrize("args, words", [
     (response(omega="-0.5"), "argument --omega: reduced frequencies must be >= 0, got -0.5"),
-    (response(omega="0:2:0"), "argument --omega: the count of start:stop:count must be at least 1, got 0"),
+    (response(omega="0:2:0"), "argument --omega: the count of start:stop:count must be at least 2, got 0"),
+    (response(omega="0:2:1"), "argument --omega: the count of start:stop:count must be at least 2, got 1"),
+    (response(omega="0:2:0.05"), "argument --omega: the third field of start:stop:count is the number of "
+                                 "frequencies, an integer >= 2, got '0.05' (for steps of 0.05 write 0:2:41)"),
     (response(omega="0:2"), "argument --omega: expected start:stop:count"),
     (response(omega="nan"), "argument --omega: reduced frequencies must be finite"),
     (response(motion="roll"), "argument --motion: unknown motion 'roll'"),
     (response("--axis", "nan"), "argument --axis: must be a finite number"),
     (response(mach="1"), "Mach"),
-], ids=["negative", "count", "malformed", "non-finite", "motion", "axis", "mach"])
+], ids=["negative", "count", "count one", "step", "malformed", "non-finite", "motion", "axis", "mach"])
 def test_bad_input_messages(no_heavy_work, args, words):
     assert words in one_line_error(args, 2)
 

@@ -537,10 +537,19 @@ def test_boundary_points_on_the_mach_timeline(boundary_recorded):
         np.testing.assert_allclose(fl[k], [case.flutter.reduced_velocity], **TIGHT)
 
 
-def test_boundary_bad_mach(tmp_path):
-    code, out, err = run_cli(["record", "boundary", "--airfoil", AIRFOIL, "--alpha", "0", "--mach", "0.7:0.5:0.1",
+@pytest.mark.parametrize("spec, text", [
+    ("0.7:0.5:0.1", "the third field of start:stop:count is the number of Mach numbers, an integer >= 2, got '0.1' "
+                    "(for steps of 0.1 write 0.7:0.5:3)"),
+    ("0.5:0.85:0.025", "(for steps of 0.025 write 0.5:0.85:15)"),
+    ("0.5:0.85:1", "the count of start:stop:count must be at least 2, got 1"),
+    ("0.5:0.85", "expected start:stop:count"),
+])
+def test_boundary_bad_mach(tmp_path, spec, text):
+    """a:b:c of --mach is start:stop:count (count an integer >= 2), as for --omega; other forms are one-line errors."""
+    code, out, err = run_cli(["record", "boundary", "--airfoil", AIRFOIL, "--alpha", "0", "--mach", spec,
                               "--grid", "65x25", "-o", str(tmp_path / "b.rrd")])
-    assert code == 2 and out == "" and "--mach" in err and err.count("\n") == 1
+    assert code == 2 and out == "" and err.count("\n") == 1, err
+    assert err.startswith("eigenfoil: error: argument --mach: ") and text in err, err
     assert list(tmp_path.iterdir()) == []
 
 

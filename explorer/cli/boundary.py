@@ -2,8 +2,8 @@
 
     eigenfoil boundary --airfoil A --alpha DEG --mach SPEC -o FILE.csv [--scheduler ADDRESS] [--workers N] ...
 
-The flutter point (``eigenfoil flutter --method rom``) at each Mach number (SPEC ``start:stop:step``, e.g.
-0.5:0.85:0.025, or a comma list), the points in parallel on N local worker processes (default 2; 0 = serially in
+The flutter point (``eigenfoil flutter --method rom``) at each Mach number (SPEC ``start:stop:count``, e.g.
+0.5:0.85:15 for 0.5, 0.525, ..., 0.85, or a comma list), the points in parallel on N local worker processes (default 2; 0 = serially in
 this process) or on an existing Dask cluster (--scheduler, or the EIGENFOIL_SCHEDULER environment variable). Each
 CSV row is written as its point finishes; a rerun skips the finished points; a point whose steady flow does not
 converge says so in its row (core/flutter_boundary.py). A progress bar on a terminal; a summary (and where the
@@ -63,7 +63,8 @@ def add_parser(sub) -> None:
                     help="naca0012 (any NACA 4-digit code), naca64a010, naca64a010-tr903, mbba3, or a coordinate file")
     bd.add_argument("--alpha", required=True, type=float, metavar="DEG", help="angle of attack, degrees")
     bd.add_argument("--mach", required=True, metavar="SPEC",
-                    help="Mach numbers: start:stop:step (inclusive, e.g. 0.5:0.85:0.025) or a comma list")
+                    help="Mach numbers: start:stop:count (inclusive, the count an integer >= 2: 0.5:0.85:15 is 0.5, "
+                    "0.525, ..., 0.85) or a comma list")
     bd.add_argument("-o", "--output", required=True, metavar="FILE.csv", help="the CSV file (appended; rerun resumes)")
     bd.add_argument("--grid", default="129x51", metavar="NIxNJ", help="O-grid (default 129x51)")
     bd.add_argument("--radius", type=float, default=10.0, metavar="R", help="outer radius in chords (default 10)")

@@ -28,7 +28,7 @@ from typing import Callable, TextIO
 import numpy as np
 from eigenfoil.core.airfoil_rom import DEFAULT_STATES, ROMWarning
 from eigenfoil.core.airfoil_rom import parse_region as make_region
-from eigenfoil.core.conventions import FAR_FIELDS
+from eigenfoil.core.conventions import FAR_FIELDS, count_range
 from eigenfoil.core.full_potential import check_condition
 from eigenfoil.core.geometry import AirfoilError, load_airfoil
 from eigenfoil.core.grid import GridError, make_ogrid, parse_grid
@@ -196,33 +196,28 @@ def check_motion(args: argparse.Namespace) -> tuple[str, float]:
 
 
 def parse_omega(spec: str):
-    """Reduced frequencies from ``start:stop:count`` (inclusive, as numpy.linspace: count 1 gives start) or a comma
-    list ``w1,w2,...``; InputError unless a well-formed spec of 1..MAX_FREQUENCIES finite values >= 0."""
-
-    malformed = InputError(f"argument --omega: expected start:stop:count (e.g. 0:2:41) or a comma list of "
-                           f"numbers (e.g. 0.1,0.5,1), got {spec!r}")
+    """Reduced frequencies from ``start:stop:count`` (inclusive, as numpy.linspace, count an integer >= 2:
+    core.conventions.count_range, the reading of --mach too) or a comma list ``w1,w2,...``; InputError unless a
+    well-formed spec of 1..MAX_FREQUENCIES finite values >= 0."""
     parts = spec.split(":")
     try:
         if len(parts) == 3:
-            start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
-        elif len(parts) == 1:
-            values = [float(v) for v in spec.split(",")]
-            count = len(values)
-        else:
-            raise malformed
-    except ValueError:
-        raise malformed from None
-    if count < 1:
-        raise InputError(f"argument --omega: the count of start:stop:count must be at least 1, got {count}")
-    if count > MAX_FREQUENCIES:
-        raise InputError(f"argument --omega: at most {MAX_FREQUENCIES} frequencies, got {count}")
-    try:
-        if len(parts) == 3:
-            check_frequencies([start, stop])  # both ends, also where count = 1 drops stop
-            values = np.linspace(start, stop, count)
-        return check_frequencies(values)
+            start, stop, count = count_range(spec, MAX_FREQUENCIES, "frequencies")
+            check_frequencies([start, stop])
+            return check_frequencies(np.linspace(start, stop, count))
+        if len(parts) == 1:
+            try:
+                values = [float(v) for v in spec.split(",")]
+            except ValueError:
+                values = None
+            if values is not None:
+                if len(values) > MAX_FREQUENCIES:
+                    raise ValueError(f"at most {MAX_FREQUENCIES} frequencies, got {len(values)}")
+                return check_frequencies(values)
     except ValueError as exc:
         raise InputError(f"argument --omega: {one_line(exc)}") from None
+    raise InputError(f"argument --omega: expected start:stop:count (e.g. 0:2:41) or a comma list of numbers (e.g. "
+                     f"0.1,0.5,1), got {spec!r}")
 
 
 def plain(value):

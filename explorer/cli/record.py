@@ -108,7 +108,8 @@ def _add_record_arguments(p, required: bool, boundary: bool = False) -> None:
                    "older spelling")
     if boundary:
         p.add_argument("--mach", metavar="SPEC",
-                       help="Mach numbers: start:stop:step (e.g. 0.5:0.85:0.025) or a comma list")
+                       help="Mach numbers: start:stop:count (inclusive, the count an integer >= 2: 0.5:0.85:15 is 0.5, "
+                       "0.525, ..., 0.85) or a comma list")
         p.add_argument("--no-eigenmodes", action="store_true",
                        help="skip the eigenvalues of the full linearised system at each point (the Ritz values of "
                        "the reduced-order model are recorded anyway)")

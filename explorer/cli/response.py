@@ -5,7 +5,7 @@
         [--check K] [--save-model FILE.npz] [--grid 129x51] [--radius 10] [--max-iter N] [--json]
 
 The steady flow is linearised (core.unsteady.linearise) and equation (7) solved at each reduced frequency
-omega_bar = omega c / V >= 0 (SPEC ``start:stop:count``, inclusive like numpy.linspace, or a comma list): directly,
+omega_bar = omega c / V >= 0 (SPEC ``start:stop:count``, inclusive like numpy.linspace, count >= 2, or a comma list): directly,
 one sparse LU per frequency (``direct``), or through a reduced-order model (core.airfoil_rom): ``eigen`` (eigenmodes
 in a region, default the circle 0,0.5,0.8 of the paper's ROM1, plus Nc = 5 static corrections) or ``arnoldi`` (block
 Arnoldi-Ritz, default s = 0.5+0.5j, K = 121). The JSON of a model adds build_seconds, states and shift; ``--check K``
@@ -71,8 +71,8 @@ def add_parser(sub) -> None:
     rs.add_argument("--axis", type=float, default=0.25, metavar="X",
                     help="pitch axis and moment reference, chords from the leading edge (default 0.25)")
     rs.add_argument("--omega", required=True, metavar="SPEC",
-                    help="reduced frequencies omega c / V >= 0: start:stop:count (inclusive, e.g. 0:2:41) or a "
-                    "comma list (e.g. 0.1,0.5,1)")
+                    help="reduced frequencies omega c / V >= 0: start:stop:count (inclusive, the count an "
+                    "integer >= 2, e.g. 0:2:41) or a comma list (e.g. 0.1,0.5,1)")
     rs.add_argument("--json", action="store_true",
                     help="print one JSON object (the response, its timings and the case) on stdout")
     add_response_options(rs, RESPONSE_METHODS)
