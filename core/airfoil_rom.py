@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .conventions import MOTIONS, OUTPUTS, ROM_METHODS, rom_method
+from .conventions import DEFAULT_STATES, MOTIONS, OUTPUTS, ROM_METHODS, rom_method
 from .eigenmodes import (
     Box,
     Circle,
@@ -59,11 +59,6 @@ __all__ = ["MOTIONS", "OUTPUTS", "METHODS", "AeroROM", "RomResponse", "ROMWarnin
 
 METHODS = ROM_METHODS
 DEFAULT_SHIFT = 0.5 + 0.5j  # Arnoldi-Ritz, as in the paper
-# 121, not the paper's 37-73: about the fixed shift 0.5 + 0.5j the flutter point of NACA 64A010 (alpha 1, Isogai A,
-# M 0.75 and 0.8) is within 0.035% of V-g of the direct response with 121 states, 0.14-0.64% with 73 and 2.1-3.5%
-# with 37 (benchmarks/flutter.py agreement); the shift tuned to the flutter point (core.flutter_case) brings 37 states
-# within 0.01%, but a fixed-shift model must cover the lightly damped far-field modes of transonic Mach numbers.
-DEFAULT_STATES = 121
 DEFAULT_REGION = circle(0.0, 0.5, 0.8)  # the paper's ROM1 (valid for 0 <= omega_bar <= 1)
 DEFAULT_CORRECTIONS = 5
 ERROR_FLOOR = 0.1  # of relative_errors: where a coefficient nearly vanishes, relative to this share of its largest value

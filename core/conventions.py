@@ -11,6 +11,8 @@
 * Reduced-order methods: ROM_METHODS, with the older spellings of ROM_ALIASES accepted everywhere.
 * Far fields of the unsteady flow: FAR_FIELDS, the first the default -- "layer" (the absorbing layer beyond the outer
   circle, core.absorbing_layer) and "local" (the one-way condition on the outer circle itself, core.far_field).
+* Size of the block Arnoldi-Ritz model: DEFAULT_STATES states unless told otherwise.
+* Typical sections by name: SECTION_PRESETS (their parameters: core.typical_section.PRESETS).
 * Ranges of values in one word (--mach, --omega): ``start:stop:count``, inclusive as numpy.linspace, the count an
   integer >= 2 (count_range) -- never a step.
 """
@@ -19,7 +21,7 @@ from __future__ import annotations
 import math
 
 __all__ = ["MOTIONS", "OUTPUTS", "ROM_METHODS", "ROM_ALIASES", "ROM_NAMES", "rom_method", "FAR_FIELDS", "far_field_name",
-           "count_range"]
+           "count_range", "DEFAULT_STATES", "SECTION_PRESETS"]
 
 MOTIONS = ("plunge", "pitch")
 OUTPUTS = ("cl", "cm")
@@ -48,6 +50,16 @@ def far_field_name(name: str) -> str:
     if key not in FAR_FIELDS:
         raise ValueError(f"unknown far field {name!r}: choose {' or '.join(FAR_FIELDS)}")
     return key
+
+
+# 121, not the paper's 37-73: about the fixed shift 0.5 + 0.5j the flutter point of NACA 64A010 (alpha 1, Isogai A,
+# M 0.75 and 0.8) is within 0.035% of V-g of the direct response with 121 states, 0.14-0.64% with 73 and 2.1-3.5%
+# with 37 (benchmarks/flutter.py agreement); the shift tuned to the flutter point (core.flutter_case) brings 37 states
+# within 0.01%, but a fixed-shift model must cover the lightly damped far-field modes of transonic Mach numbers.
+DEFAULT_STATES = 121
+
+#: The names of core.typical_section.PRESETS, the default first (here, without numpy, for the command line's help).
+SECTION_PRESETS = ("isogai-a", "theodorsen-check")
 
 
 def count_range(spec: str, most: int, noun: str = "values") -> tuple[float, float, int]:

@@ -90,6 +90,7 @@ class TypicalSection:
         return np.sqrt(eigh(self.stiffness_matrix, self.mass_matrix, eigvals_only=True))
 
 
+#: The typical sections by name (core.conventions.SECTION_PRESETS, in that order).
 PRESETS = {
     # Isogai's case A, as in the paper (equations.md, "Typical section")
     "isogai-a": TypicalSection(a=-2.0, x_alpha=1.8, r_alpha2=3.48, mu=60.0, omega_ratio=1.0),

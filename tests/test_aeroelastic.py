@@ -236,7 +236,7 @@ def test_parse_mach():
 
 def test_cli_boundary_reads_mach_as_start_stop_count(tmp_path, monkeypatch):
     """--mach 0.5:0.85:15 runs 15 points (it once read the third field as a step and ran one)."""
-    import eigenfoil.explorer.cli.boundary as bd
+    import eigenfoil.core.flutter_boundary as fb
 
     seen = {}
 
@@ -244,7 +244,7 @@ def test_cli_boundary_reads_mach_as_start_stop_count(tmp_path, monkeypatch):
         seen["machs"] = machs
         return []
 
-    monkeypatch.setattr(bd, "run_boundary", fake_run_boundary)
+    monkeypatch.setattr(fb, "run_boundary", fake_run_boundary)
     code, out, err = cli("boundary", "--airfoil", "naca0012", "--alpha", "0", "--grid", "65x25", "--mach",
                          "0.5:0.85:15", "-o", str(tmp_path / "b.csv"), "--workers", "0")
     assert code == 0, err

@@ -5,6 +5,11 @@ stays readable.
 * no core module imports the explorer, a GUI, recording, mesh, plotting or cluster library at module level;
 * no function-local import except of an optional, heavy dependency (OPTIONAL: the viewer, recording, mesh, plotting
   and cluster libraries, imported where they are needed so that the command line starts without them);
+* one deliberate exception, in the command line only (explorer/cli/, CLI_FOLDER): its modules also import numpy,
+  the numerical core, the rest of the explorer and importlib.metadata (CLI_LOCAL) inside the functions that check
+  input or run a command, so that ``eigenfoil --version`` and ``eigenfoil COMMAND --help`` build the parser of every
+  command without them (0.1 s instead of 1.2 s; benchmarks/cli_start.py). At module level they import only the
+  standard library, core.conventions and each other, which the start-up test below checks by running it;
 * every public module-level function and class, and every public method, has a docstring;
 * no source file is longer than MAX_LINES; no tracked file points outside the repository.
 
@@ -23,6 +28,10 @@ PACKAGES = {"core": "eigenfoil.core", "explorer": "eigenfoil.explorer"}
 OPTIONAL = {"viser", "rerun", "rerun_cli", "trimesh", "plotly", "dask", "distributed", "msgspec", "playwright"}
 CORE_FORBIDDEN = {"eigenfoil.explorer", "viser", "rerun", "trimesh", "plotly", "dask", "distributed"}
 MAX_LINES = 720  # "about 700"
+CLI_FOLDER = ROOT / "explorer" / "cli"
+CLI_LOCAL = {"eigenfoil.core", "eigenfoil.explorer", "numpy", "importlib"}
+#: What ``eigenfoil --version`` and ``eigenfoil COMMAND --help`` must not import (the slow part of a start).
+START_FORBIDDEN = OPTIONAL | {"numpy", "scipy", "pymetis"}
 
 
 def modules() -> dict[str, Path]:
@@ -183,8 +192,34 @@ def test_function_local_imports_are_only_optional_dependencies():
     bad = []
     for name, path in mods.items():
         _, local = imports(name, path, set(mods))
-        bad += [f"{path.relative_to(ROOT)}:{line} imports {t}" for line, t in local if root_of(t) not in OPTIONAL]
+        allowed = OPTIONAL | (CLI_LOCAL if path.parent == CLI_FOLDER else set())
+        bad += [f"{path.relative_to(ROOT)}:{line} imports {t}" for line, t in local if root_of(t) not in allowed]
     assert not bad, "function-local imports (move them to the top of the module):\n" + "\n".join(bad)
+
+
+START_PROBE = """
+import contextlib, io, sys
+from eigenfoil.explorer.cli import main
+for argv in (["--version"], ["--help"], *([name, "--help"] for name in sys.argv[1:])):
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert main(argv) == 0, argv
+print(" ".join(sorted(sys.modules)))
+"""
+
+
+def test_the_command_line_starts_without_the_numerics():
+    """``eigenfoil --version``, ``--help`` and every ``COMMAND --help`` (in a fresh interpreter) import none of
+    START_FORBIDDEN and, of eigenfoil, only the command line and core.conventions: the reason for CLI_LOCAL."""
+    import sys
+
+    commands = [p.stem for p in CLI_FOLDER.glob("*.py") if p.stem not in ("__init__", "common")]
+    run = subprocess.run([sys.executable, "-c", START_PROBE, *commands], capture_output=True, text=True, cwd=ROOT)
+    assert run.returncode == 0, run.stderr
+    loaded = run.stdout.split()
+    heavy = sorted({root_of(m) for m in loaded if root_of(m) in START_FORBIDDEN})
+    ours = [m for m in loaded if m.startswith("eigenfoil.") and m != "eigenfoil.core.conventions"
+            and not m.startswith("eigenfoil.explorer.cli") and m not in PACKAGES.values()]
+    assert not heavy and not ours, f"imported at start-up: {heavy + ours}"
 
 
 def test_public_functions_have_docstrings():

@@ -152,6 +152,24 @@ def test_module_help():
     assert p.returncode == 0 and "--airfoil" in p.stdout and "--max-iter" in p.stdout
 
 
+def test_version():
+    """--version prints 'eigenfoil VERSION' on stdout (looked up only then: explorer/cli/common.py VersionAction)."""
+    from eigenfoil.explorer.cli.common import version
+
+    p = run("--version")
+    assert p.returncode == 0 and p.stdout == f"eigenfoil {version()}\n" and p.stderr == ""
+
+
+def test_section_presets_of_the_help_are_the_core_presets():
+    """The help names the presets from core.conventions (no numpy at start-up): the same as core.typical_section's."""
+    from eigenfoil.core.conventions import SECTION_PRESETS
+    from eigenfoil.core.typical_section import PRESETS
+
+    assert tuple(PRESETS) == SECTION_PRESETS
+    p = run("flutter", "--help")
+    assert p.returncode == 0 and all(name in p.stdout for name in PRESETS)
+
+
 def test_console_script_if_installed():
     exe = Path(sys.executable).with_name("eigenfoil")
     if not exe.exists():

@@ -307,9 +307,12 @@ def test_cli_response_check(ops, direct):
 @pytest.fixture
 def no_heavy_work(monkeypatch):
     """Bad input must be rejected before the steady solve or the linearisation: patched wherever the
-    name is bound (the command modules import them by name)."""
+    name is bound (the command modules import them by name, inside the functions that use them, from the modules
+    loaded here)."""
     import sys
 
+    import eigenfoil.core.steady  # noqa: F401
+    import eigenfoil.core.unsteady  # noqa: F401
     import eigenfoil.explorer.cli  # noqa: F401  (every command module loaded)
 
     def forbidden(*args, **kwargs):

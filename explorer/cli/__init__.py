@@ -2,8 +2,11 @@
 
     eigenfoil steady | response | eigen | flutter | boundary | record [boundary] | view | explore  [--help]
 
-Each command module has ``add_parser(sub)`` and its ``cmd_*`` function(args, stdout, stderr) -> exit code, and imports
-only :mod:`.common`, the core and the explorer's own modules. Exit codes: 0 success; 2 bad input or usage (one line
+Each command module has NAME, HELP, DESCRIPTION, EPILOG, ``add_parser(sub)`` and its ``cmd_*`` function(args, stdout,
+stderr) -> exit code. At module level it imports only the standard library, core.conventions and :mod:`.common`
+(which does the same): numpy, the core and the explorer's own modules are imported inside the functions that check
+input or run a command, so ``eigenfoil --version`` and ``eigenfoil COMMAND --help`` start in about 0.1 s
+(benchmarks/cli_start.py; tests/test_architecture.py checks it). Exit codes: 0 success; 2 bad input or usage (one line
 ``eigenfoil: error: ...`` on stderr, nothing on stdout, nothing written); 3 Newton's method did not converge;
 130 interrupted. ``python -m eigenfoil.explorer`` runs the same command line.
 """
@@ -23,9 +26,9 @@ from .common import (
     InputError,
     NoConvergence,
     Parser,
+    VersionAction,
     one_line,
     parse_omega,
-    version,
 )
 
 __all__ = ["main", "build_parser", "parse_omega"]
@@ -41,7 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
         "(Florea, Hall & Dowell, J. Aircraft 37(3), 2000).",
         epilog="Exit codes: 0 ok, 2 bad input, 3 no convergence.",
     )
-    parser.add_argument("--version", action="version", version=f"%(prog)s {version()}")
+    parser.add_argument("--version", action=VersionAction)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for command in COMMANDS:
         command.add_parser(sub)

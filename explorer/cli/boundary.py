@@ -18,21 +18,10 @@ import time
 from pathlib import Path
 from typing import TextIO
 
-from eigenfoil.core.flutter_boundary import (
-    BoundarySpec,
-    SchedulerError,
-    dip,
-    parse_mach,
-    run_boundary,
-)
-from eigenfoil.core.full_potential import check_condition
-from eigenfoil.core.geometry import AirfoilError
-from eigenfoil.core.grid import GridError, make_ogrid, parse_grid
-
 from .common import (
-    add_far_field_argument,
     MAX_RADIUS,
     InputError,
+    add_far_field_argument,
     add_rom_arguments,
     add_structure_arguments,
     airfoil,
@@ -45,8 +34,6 @@ from .common import (
 )
 
 SCHEDULER_ENV = "EIGENFOIL_SCHEDULER"
-
-
 
 NAME = "boundary"
 HELP = "flutter boundary against Mach number, points in parallel (local processes or a Dask cluster)"
@@ -83,6 +70,10 @@ def add_parser(sub) -> None:
 
 def cmd_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     """Run ``eigenfoil boundary``; returns the exit code."""
+    from eigenfoil.core.flutter_boundary import BoundarySpec, SchedulerError, dip, parse_mach, run_boundary
+    from eigenfoil.core.full_potential import check_condition
+    from eigenfoil.core.geometry import AirfoilError
+    from eigenfoil.core.grid import GridError, make_ogrid, parse_grid
 
     section = typical_section(args)
     states, shift, u_max = rom_options(args, section)

@@ -9,6 +9,11 @@ Conventions (docs/conventions.md): lengths in chords, angles of attack in degree
 (normal to the free stream), c_m positive nose-up about the quarter chord (``response``: about the pitch axis).
 Unsteady coefficients are complex amplitudes per unit motion (plunge h/c positive down, pitch per radian nose-up) with
 time factor exp(+j omega t).
+
+This module, and every command module at module level, imports nothing but the standard library and
+eigenfoil.core.conventions: ``eigenfoil --version`` and ``eigenfoil COMMAND --help`` build the whole parser without
+numpy, scipy or the numerical core (benchmarks/cli_start.py). The functions that check input or run a command import
+what they use where they use it (tests/test_architecture.py allows this in explorer/cli/ only).
 """
 from __future__ import annotations
 
@@ -18,28 +23,17 @@ import math
 import os
 import re
 import signal
+import sys
 import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
-from importlib.metadata import PackageNotFoundError
-from importlib.metadata import version as distribution_version
-from typing import Callable, TextIO
+from typing import TYPE_CHECKING, Callable, TextIO
 
-import numpy as np
-from eigenfoil.core.airfoil_rom import DEFAULT_STATES, ROMWarning
-from eigenfoil.core.airfoil_rom import parse_region as make_region
-from eigenfoil.core.conventions import FAR_FIELDS, count_range
-from eigenfoil.core.full_potential import check_condition
-from eigenfoil.core.geometry import AirfoilError, load_airfoil
-from eigenfoil.core.grid import GridError, make_ogrid, parse_grid
-from eigenfoil.core.steady import ConvergenceError, SteadyFlow, solve_steady
-from eigenfoil.core.typical_section import PRESETS
-from eigenfoil.core.unsteady import (
-    LinearOperators,
-    Motion,
-    check_frequencies,
-    linearise,
-)
+from eigenfoil.core.conventions import DEFAULT_STATES, FAR_FIELDS, SECTION_PRESETS, count_range
+
+if TYPE_CHECKING:  # annotations only: the command line starts without the numerical core
+    from eigenfoil.core.steady import ConvergenceError, SteadyFlow
+    from eigenfoil.core.unsteady import LinearOperators
 
 PROG = "eigenfoil"
 
@@ -99,10 +93,28 @@ class Parser(argparse.ArgumentParser):
 
 def version() -> str:
     """The installed distribution's version ('unknown (not installed)' when run from a source tree)."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as distribution_version
+
     try:
         return distribution_version("eigenfoil")
     except PackageNotFoundError:
         return "unknown (not installed)"
+
+
+class VersionAction(argparse.Action):
+    """``--version``: print '<prog> <version>' and exit, looking the version up only then (importlib.metadata is
+    slow to import; argparse's own version action needs the text when the parser is built)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="show the program's version number and exit"):
+        super().__init__(option_strings=option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        """Print the version line on stdout and exit 0 (as argparse's version action)."""
+        sys.stdout.write(f"{parser.prog} {version()}\n")
+        sys.stdout.flush()
+        parser.exit()
 
 
 def add_case_arguments(p: argparse.ArgumentParser) -> None:
@@ -173,6 +185,10 @@ def flow_case(args: argparse.Namespace) -> FlowCase:
         raise InputError(f"argument --radius: at most {MAX_RADIUS:g} chords, got {radius:g}")
     if args.max_iter is not None and args.max_iter < 1:
         raise InputError(f"argument --max-iter: must be a positive integer, got {args.max_iter}")
+    from eigenfoil.core.full_potential import check_condition
+    from eigenfoil.core.geometry import AirfoilError
+    from eigenfoil.core.grid import GridError, make_ogrid, parse_grid
+
     try:
         check_condition(mach, alpha)  # the solver's own checks of M and alpha, before any work is done
         ni, nj = parse_grid(args.grid)
@@ -188,6 +204,8 @@ def check_motion(args: argparse.Namespace) -> tuple[str, float]:
     axis = finite("--axis", args.axis)
     if abs(axis) > MAX_AXIS:
         raise InputError(f"argument --axis: at most {MAX_AXIS:g} chords from the leading edge, got {axis:g}")
+    from eigenfoil.core.unsteady import Motion
+
     try:
         mo = Motion(args.motion, axis)
     except ValueError as exc:
@@ -199,6 +217,9 @@ def parse_omega(spec: str):
     """Reduced frequencies from ``start:stop:count`` (inclusive, as numpy.linspace, count an integer >= 2:
     core.conventions.count_range, the reading of --mach too) or a comma list ``w1,w2,...``; InputError unless a
     well-formed spec of 1..MAX_FREQUENCIES finite values >= 0."""
+    import numpy as np
+    from eigenfoil.core.unsteady import check_frequencies
+
     parts = spec.split(":")
     try:
         if len(parts) == 3:
@@ -222,6 +243,8 @@ def parse_omega(spec: str):
 
 def plain(value):
     """Recursively turn numpy scalars/arrays and tuples into JSON-ready Python objects; non-finite floats -> None."""
+    import numpy as np
+
     if isinstance(value, dict):
         return {str(k): plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
@@ -303,6 +326,8 @@ def complex_pair(pair) -> complex:
 
 def solve(case: FlowCase, progress) -> SteadyFlow:
     """solve_steady for the case; NoConvergence (the one-line message of exit 3) if Newton's method fails."""
+    from eigenfoil.core.steady import ConvergenceError, solve_steady
+
     options = {} if case.max_iter is None else {"max_iter": case.max_iter}
     try:
         return solve_steady(case.grid, case.mach, case.alpha, callback=progress, **options)
@@ -313,6 +338,8 @@ def solve(case: FlowCase, progress) -> SteadyFlow:
 def solve_and_linearise(case: FlowCase, axis: float, progress) -> tuple[SteadyFlow, LinearOperators]:
     """The steady flow of ``case`` (NoConvergence if Newton's method fails) and the full-order model linearised about
     it, pitching about ``axis`` (chords from the leading edge), with the progress line kept up to date."""
+    from eigenfoil.core.unsteady import linearise
+
     flow = solve(case, progress)
     if progress:
         progress.show(f"linearising about the steady flow ({flow.n_unknowns} steady unknowns), pitch axis x/c = "
@@ -347,6 +374,8 @@ def convergence_hint(exc: ConvergenceError) -> str:
 
 def airfoil(spec: str):
     """The airfoil of --airfoil (core.geometry.load_airfoil: a name or a coordinate file)."""
+    from eigenfoil.core.geometry import load_airfoil
+
     return load_airfoil(spec)
 
 
@@ -394,6 +423,8 @@ def parse_shift(text: str | None) -> complex | None:
 
 def parse_region(args: argparse.Namespace):
     """The region of --circle, --box or --count (None if none given); InputError if malformed or empty."""
+    from eigenfoil.core.airfoil_rom import parse_region as make_region
+
     for kind, n in (("circle", 3), ("box", 4), ("count", 1)):
         text = getattr(args, kind, None)
         if text is None:
@@ -436,6 +467,8 @@ def add_shift_argument(p: argparse.ArgumentParser, default: str) -> None:
 @contextmanager
 def warnings_to(stderr):
     """ROMWarnings (Krylov, validity) as one ``eigenfoil: warning: ...`` line each on stderr (others untouched)."""
+    from eigenfoil.core.airfoil_rom import ROMWarning
+
     caught = []
     try:
         with warnings.catch_warnings(record=True) as recorded:
@@ -456,7 +489,8 @@ def warnings_to(stderr):
 def add_structure_arguments(p) -> None:
     """--structure PRESET and one option per parameter of the typical section (STRUCTURE_OPTIONS)."""
     p.add_argument("--structure", default="isogai-a", metavar="PRESET",
-                   help=f"typical-section preset: {', '.join(PRESETS)} (default isogai-a, the paper's case A)")
+                   help=f"typical-section preset: {', '.join(SECTION_PRESETS)} (default isogai-a, the paper's case "
+                   "A)")
     for attr, opt, text in STRUCTURE_OPTIONS:
         p.add_argument(f"--{opt}", dest=f"s_{attr}", type=float, default=None, metavar="V",
                        help=f"{text}; overrides the preset")
@@ -475,6 +509,8 @@ def add_rom_arguments(p) -> None:
 
 def typical_section(args):
     """The TypicalSection of --structure with the overrides of its parameter options; InputError if invalid."""
+    from eigenfoil.core.typical_section import PRESETS
+
     if args.structure not in PRESETS:
         raise InputError(f"argument --structure: unknown preset {args.structure!r} (choose from "
                              f"{', '.join(PRESETS)})")

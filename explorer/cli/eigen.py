@@ -19,9 +19,6 @@ from __future__ import annotations
 import argparse
 import math
 
-from eigenfoil.core import airfoil_rom
-from eigenfoil.core.eigenmodes import Box, Circle, blas_threads
-
 from .common import (
     add_case_arguments,
     add_far_field_argument,
@@ -62,6 +59,7 @@ def add_parser(sub) -> None:
 
 
 def _region_json(region) -> dict:
+    from eigenfoil.core.eigenmodes import Box, Circle
 
     if isinstance(region, Circle):
         c = complex(region.center)
@@ -96,6 +94,9 @@ def format_eigen(r: dict) -> str:
 
 def cmd_eigen(args: argparse.Namespace, stdout, stderr) -> int:
     """Run ``eigenfoil eigen``: the eigenvalues in the region, as text or JSON on stdout; returns the exit code."""
+    from eigenfoil.core import airfoil_rom
+    from eigenfoil.core.eigenmodes import blas_threads
+
     shift = parse_shift(args.shift)
     region = parse_region(args)
     case = flow_case(args)

@@ -17,12 +17,7 @@ import threading
 from typing import TextIO
 
 from eigenfoil.core.conventions import ROM_ALIASES, ROM_METHODS
-from eigenfoil.core.full_potential import check_condition
-from eigenfoil.core.geometry import AirfoilError
-from eigenfoil.core.grid import GridError, parse_grid
 
-from ..analysis import CaseSpec, RomSpec, section_for
-from ..app import Explorer
 from .common import InputError, add_far_field_argument, airfoil, one_line
 
 NAME = "explore"
@@ -62,6 +57,11 @@ LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
 
 def _specs(args):
     """The CaseSpec and RomSpec of the options, checked (InputError before anything starts)."""
+    from eigenfoil.core.full_potential import check_condition
+    from eigenfoil.core.geometry import AirfoilError
+    from eigenfoil.core.grid import GridError, parse_grid
+
+    from ..analysis import CaseSpec, RomSpec, section_for
 
     for name in ("mach", "alpha", "radius"):
         if not math.isfinite(getattr(args, name)):
@@ -93,6 +93,8 @@ def _specs(args):
 
 def cmd_explore(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     """Run ``eigenfoil explore`` until Ctrl-C or SIGTERM; returns the exit code."""
+    from ..app import Explorer
+
     case, rom = _specs(args)
     if args.host not in LOCAL_HOSTS:
         stderr.write(f"eigenfoil: warning: serving on {args.host}: anyone who can reach this address can use the "

@@ -18,17 +18,6 @@ import argparse
 import time
 from typing import TextIO
 
-import numpy as np
-from eigenfoil.core.aeroelastic import (
-    rom_error_near_flutter,
-    u_bar_grid,
-    vg_from_direct,
-)
-from eigenfoil.core.eigenmodes import blas_threads
-from eigenfoil.core.flutter_case import run_case
-from eigenfoil.core.steady import ConvergenceError
-from eigenfoil.core.unsteady import linearise
-
 from .common import (
     InputError,
     add_case_arguments,
@@ -79,6 +68,7 @@ DEFAULT_VG_OMEGA = (0.02, 2.0, 48)
 
 
 def _vg_omega(args):
+    import numpy as np
 
     if args.omega is None:
         return np.geomspace(*DEFAULT_VG_OMEGA)
@@ -90,6 +80,8 @@ def _vg_omega(args):
 
 def cmd_flutter(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     """Run ``eigenfoil flutter``; returns the exit code."""
+    from eigenfoil.core.eigenmodes import blas_threads
+
     section = typical_section(args)
     states, shift, u_max = rom_options(args, section)
     omega = _vg_omega(args) if args.method == "vg" else None
@@ -112,7 +104,9 @@ def _case_json(case, flow, section):
 
 
 def _flutter_rom(case, section, states, shift, u_max, with_locus, progress):
-
+    from eigenfoil.core.aeroelastic import rom_error_near_flutter, u_bar_grid
+    from eigenfoil.core.flutter_case import run_case
+    from eigenfoil.core.steady import ConvergenceError
 
     def report(stage, fraction):
         if progress:
@@ -134,7 +128,6 @@ def _flutter_rom(case, section, states, shift, u_max, with_locus, progress):
            "ignored_crossings": list(loc.ignored), "unstable_at_start": list(loc.unstable_at_start),
            "omega_bar_max": c.model.omega_bar_max, "timings": c.timings}
     if f is not None:
-
         if progress:
             progress.show("checking the ROM against direct solves near the flutter frequency")
         w, err = rom_error_near_flutter(c.rom, c.ops, section, f.omega_bar)
@@ -151,6 +144,8 @@ def _flutter_rom(case, section, states, shift, u_max, with_locus, progress):
 
 
 def _flutter_vg(case, section, omega, with_locus, progress):
+    from eigenfoil.core.aeroelastic import vg_from_direct
+    from eigenfoil.core.unsteady import linearise
 
     t0 = time.perf_counter()
     flow = solve(case, progress)

@@ -23,23 +23,10 @@ import argparse
 import time
 from typing import TextIO
 
-import numpy as np
-from eigenfoil.core import airfoil_rom
-from eigenfoil.core.aeroelastic import u_bar_grid
-from eigenfoil.core.eigenmodes import blas_threads, circle, eigenmodes
-from eigenfoil.core.flutter_boundary import BoundarySpec, parse_mach, shift_text
-from eigenfoil.core.flutter_case import DEFAULT_SHIFT, run_case
-from eigenfoil.core.full_potential import check_condition
-from eigenfoil.core.steady import ConvergenceError
-from eigenfoil.core.unsteady import frequency_response
-
-from .. import recording as R
-from ..blueprint import boundary_blueprint, bounds_of, case_blueprint
-from ..viewer import ViewerError, WebViewer
 from .common import (
-    add_far_field_argument,
     EXIT_OK,
     InputError,
+    add_far_field_argument,
     add_port_arguments,
     add_region_arguments,
     add_rom_arguments,
@@ -60,15 +47,7 @@ DEFAULT_CIRCLE = (0.0, 0.5, 0.8)  # ROM1 of the paper: the eigenvalues within 0.
 
 
 DEFAULT_OMEGA = "0:2:41"
-
-
-
-
-
-
 MAX_MODES = 64
-
-
 MAX_PHASES = 360
 
 
@@ -131,6 +110,8 @@ def _add_record_arguments(p, required: bool, boundary: bool = False) -> None:
 
 def _region(args):
     """--circle/--box/--count, default the paper's ROM1 circle."""
+    from eigenfoil.core.eigenmodes import circle
+
     region = parse_region(args)
     return circle(*DEFAULT_CIRCLE) if region is None else region
 
@@ -151,6 +132,7 @@ def _required(args, names) -> None:
 
 def _check_common(args):
     """Checks shared by record and record boundary; returns (section, states, shift, u_max, output path)."""
+    from .. import recording as R
 
     section = typical_section(args)
     if section.damping_h or section.damping_alpha:
@@ -181,7 +163,10 @@ def _mb(path) -> float:
 
 def cmd_record(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     """Run ``eigenfoil record``: check the options, then record one aeroelastic case; returns the exit code."""
+    import numpy as np
+    from eigenfoil.core.aeroelastic import u_bar_grid
 
+    from .. import recording as R
 
     _required(args, ("airfoil", "mach", "alpha", "output"))
     section, states, shift, u_max, out = _check_common(args)
@@ -205,7 +190,15 @@ def cmd_record(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
 
 
 def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, omega, case_in, t_start) -> int:
+    import numpy as np
+    from eigenfoil.core import airfoil_rom
+    from eigenfoil.core.eigenmodes import blas_threads, eigenmodes
+    from eigenfoil.core.flutter_case import run_case
+    from eigenfoil.core.steady import ConvergenceError
+    from eigenfoil.core.unsteady import frequency_response
 
+    from .. import recording as R
+    from ..blueprint import bounds_of, case_blueprint
 
     viewer = None
     clock = R.Clock()
@@ -341,6 +334,7 @@ def _start_viewer(args, stdout):
     """The live web viewer of ``--serve`` (None without it); a port problem is bad input."""
     if not args.serve:
         return None
+    from ..viewer import ViewerError, WebViewer
 
     try:
         viewer = WebViewer(args.port, args.grpc_port).start()
@@ -364,7 +358,9 @@ def _add_boundary_parser(kinds) -> None:
 
 def cmd_record_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     """Run ``eigenfoil record boundary``: check the options, then record the sweep over Mach numbers; exit code."""
-
+    from eigenfoil.core.aeroelastic import u_bar_grid
+    from eigenfoil.core.flutter_boundary import BoundarySpec, parse_mach
+    from eigenfoil.core.full_potential import check_condition
 
     _required(args, ("airfoil", "alpha", "mach", "output"))
     section, states, shift, u_max, out = _check_common(args)
@@ -388,7 +384,14 @@ def cmd_record_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO
 
 
 def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_start) -> int:
+    import numpy as np
+    from eigenfoil.core.eigenmodes import blas_threads, eigenmodes
+    from eigenfoil.core.flutter_boundary import shift_text
+    from eigenfoil.core.flutter_case import DEFAULT_SHIFT, run_case
+    from eigenfoil.core.steady import ConvergenceError
 
+    from .. import recording as R
+    from ..blueprint import boundary_blueprint, bounds_of
 
     mach_range = (R.sequence_of(machs[0]), R.sequence_of(machs[-1]))
     viewer = None

@@ -21,12 +21,7 @@ import math
 from pathlib import Path
 from typing import TextIO
 
-from eigenfoil.core import airfoil_rom
-from eigenfoil.core.conventions import ROM_ALIASES, rom_method
-from eigenfoil.core.eigenmodes import blas_threads
-from eigenfoil.core.files import atomic_write
-from eigenfoil.core.reductors import model_bytes
-from eigenfoil.core.unsteady import frequency_response
+from eigenfoil.core.conventions import DEFAULT_STATES, ROM_ALIASES, rom_method
 
 from .common import (
     MAX_CORRECTIONS,
@@ -109,6 +104,7 @@ def add_response_options(rs: argparse.ArgumentParser, methods) -> None:
 
 def response_options(args: argparse.Namespace) -> dict:
     """The checked options of ``--method`` for core.airfoil_rom.build ({} for direct); InputError before any work."""
+    from eigenfoil.core import airfoil_rom
 
     err = InputError
     method = args.method
@@ -123,7 +119,7 @@ def response_options(args: argparse.Namespace) -> dict:
     save = None if getattr(args, "save_model", None) is None else _model_path(args.save_model)
     shift = parse_shift(args.shift)
     if method == "arnoldi":
-        states = airfoil_rom.DEFAULT_STATES if args.states is None else args.states
+        states = DEFAULT_STATES if args.states is None else args.states
         if not 1 <= states <= MAX_STATES:
             raise err(f"argument --states: must be between 1 and {MAX_STATES}, got {states}")
         return {"states": states, "shift": airfoil_rom.DEFAULT_SHIFT if shift is None else shift, "check": check,
@@ -158,6 +154,8 @@ MODEL_CONVENTIONS = (
 def save_model(path, response, result: dict, version: str):
     """Write the model behind ``response`` (a RomResponse) with the case of ``result`` (the response's JSON) to
     ``path`` atomically (core.reductors.model_bytes)."""
+    from eigenfoil.core.files import atomic_write
+    from eigenfoil.core.reductors import model_bytes
 
     meta = {key: result[key] for key in ("airfoil", "mach", "alpha", "axis", "grid", "radius", "n_unknowns",
                                          "method", "states", "shift", "build_seconds")}
@@ -170,7 +168,7 @@ def rom_response(ops, omega, motion: str, progress, method: str, check: int | No
     """RESPONSE_METHODS entry: build the model of ``method`` (core.airfoil_rom.build) and evaluate it at omega; with
     ``check`` (a number of frequencies), compare it with direct solutions at that many of them (the response's
     ``check``)."""
-
+    from eigenfoil.core import airfoil_rom
 
     rom = airfoil_rom.build(ops, method, **options)  # ROMWarnings: the caller shows them (warnings_to)
     r = rom.response(omega, motions=(motion,))[motion]
@@ -183,6 +181,7 @@ def rom_response(ops, omega, motion: str, progress, method: str, check: int | No
 
 def _direct_response(ops, omega, motion: str, progress):
     """One sparse LU of (7) per frequency (core.unsteady.frequency_response)."""
+    from eigenfoil.core.unsteady import frequency_response
 
     return frequency_response(ops, omega, motions=(motion,), progress=progress)[motion]
 
@@ -197,6 +196,8 @@ RESPONSE_METHODS = {"direct": _direct_response,
 
 def cmd_response(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     """Run ``eigenfoil response``; returns the exit code."""
+    from eigenfoil.core.eigenmodes import blas_threads
+
     if args.method != "direct":
         args.method = rom_method(args.method)  # an alias (eigenmode) as its one spelling
     motion, axis = check_motion(args)

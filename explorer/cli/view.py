@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 from typing import TextIO
 
-from ..viewer import ViewerError, WebViewer, check_rrd_file
 from .common import EXIT_OK, InputError, add_port_arguments, say, sigterm_as_interrupt
 
 NAME = "view"
@@ -26,6 +25,7 @@ def add_parser(sub) -> None:
 
 def cmd_view(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     """Run ``eigenfoil view``: serve the Rerun web viewer for the recording until Ctrl-C; returns the exit code."""
+    from ..viewer import ViewerError, WebViewer, check_rrd_file
 
     try:
         path = check_rrd_file(args.file)
@@ -37,7 +37,8 @@ def cmd_view(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
 
 
 def _view(viewer, path, stdout, stderr) -> int:
-    
+    from ..viewer import ViewerError
+
     try:
         try:
             viewer.start()
