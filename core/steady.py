@@ -35,13 +35,16 @@ DIRECT_STEPS = 30  # Newton steps of the first, direct attempt above the continu
 
 
 class ConvergenceError(RuntimeError):
-    """Newton's method did not converge; carries the last residual and the history."""
+    """Newton's method did not converge; carries the last residual, its target (``tolerance``, the scaled residual
+    the solve was asked to reach; None if unknown) and the history."""
 
-    def __init__(self, message: str, residual: float, history: list[float], converged_grid=None):
+    def __init__(self, message: str, residual: float, history: list[float], converged_grid=None,
+                 tolerance: float | None = None):
         super().__init__(message)
         self.residual = residual
         self.history = history
         self.converged_grid = converged_grid  # (ni, nj) of the finest coarser grid that converged, or None
+        self.tolerance = tolerance
 
 
 # --------------------------------------------------------------------------------------------------------------
@@ -343,22 +346,23 @@ def solve_steady(
             "finer grid, a lower Mach number or a smaller angle of attack",
             res,
             [h.residual for h in history],
+            tolerance=tol,
         )
     if not ok:
-        raise ConvergenceError(non_convergence_message(mach, alpha_deg, res, len(history), grid.shape, converged),
-                               res, [h.residual for h in history], converged)
+        raise ConvergenceError(non_convergence_message(mach, alpha_deg, res, len(history), grid.shape, converged,
+                                                       tol), res, [h.residual for h in history], converged, tol)
     return SteadyFlow.from_solution(disc, flow, U, history, seconds)
 
 
-def non_convergence_message(mach, alpha_deg, res, steps, shape, converged) -> str:
-    """What to say when Newton's method fails on a grid of ``shape``: if a coarser grid of the sequence converged
-    (``converged``, its shape), that a grid of that size has a solution; in any case the flow conditions and the cap
-    on Newton steps per stage."""
+def non_convergence_message(mach, alpha_deg, res, steps, shape, converged, tol) -> str:
+    """What to say when Newton's method fails on a grid of ``shape``: the last scaled residual and its target
+    ``tol``; if a coarser grid of the sequence converged (``converged``, its shape), that a grid of that size has a
+    solution; in any case the flow conditions and the cap on Newton steps per stage."""
     coarser = (f"the {converged[0]}x{converged[1]} grid of the grid sequence (every other node) did converge, so a "
                f"grid of that size may be used; else " if converged is not None and tuple(converged) != tuple(shape)
                else "")
     return (f"Newton's method did not converge for M = {mach}, alpha = {alpha_deg} deg on {shape[0]}x{shape[1]} "
-            f"(scaled residual {res:.3e} after {steps} steps); {coarser}try a lower Mach number, a smaller angle of "
+            f"(scaled residual {res:.3g}, target {tol:g}, after {steps} step{'' if steps == 1 else 's'}); {coarser}try a lower Mach number, a smaller angle of "
             "attack or a larger max_iter")
 
 

@@ -278,8 +278,9 @@ def test_no_convergence_exit_3(json_flag):
     # documented cap on Newton steps per continuation stage.
     line = assert_one_line_error(run(*steady("--max-iter", "1", *json_flag)), 3)
     assert "did not converge" in line and "residual" in line and "after 1 Newton step;" in line
-    residual = float(line.split("residual ")[1].split()[0])
+    residual = float(line.split("scaled residual ")[1].split(",")[0])
     assert 1e-10 < residual < 1.0
+    assert f"scaled residual {residual:.3g}, target 1e-10, after" in line  # the target as well as the residual
     assert "--max-iter" in line and "--mach" in line  # what to try
     assert "--grid" not in line  # a coarser grid only when one of the grid sequence converged (below)
 
@@ -292,3 +293,23 @@ def test_no_convergence_hint_names_the_coarser_grid_that_converged():
     assert convergence_hint(exc).startswith("try --grid 257x101 (the grid of every other node converged), ")
     assert convergence_hint(ConvergenceError("...", 1e-3, [1e-3])) == (
         "try a lower --mach, a smaller --alpha or a larger --max-iter")
+
+
+def test_no_convergence_message_states_residual_and_target():
+    """The residual just above its target (once 'scaled residual 3.850e-10' alone): both are named; a solve that met
+    its target on an unphysical state keeps the solver's reason instead of a contradictory 'did not converge'."""
+    from types import SimpleNamespace
+
+    from eigenfoil.core.steady import ConvergenceError
+    from eigenfoil.explorer.cli.common import no_convergence
+
+    case = SimpleNamespace(describe=lambda: "NACA 0012 at M = 0.8, alpha = 0 deg on 65x25")
+    msg = str(no_convergence(case, ConvergenceError("...", 3.85e-10, [1e-3, 3.85e-10], tolerance=1e-10)))
+    assert msg == ("Newton's method did not converge for NACA 0012 at M = 0.8, alpha = 0 deg on 65x25: last scaled "
+                   "residual 3.85e-10, target 1e-10, after 2 Newton steps; try a lower --mach, a smaller --alpha or "
+                   "a larger --max-iter")
+    assert ", target" not in str(no_convergence(case, ConvergenceError("...", 1e-3, [1e-3])))  # target unknown
+    unphysical = ConvergenceError("the steady solution for M = 0.8 is unphysical (local Mach number 2.10)", 1e-11,
+                                  [1e-11], tolerance=1e-10)
+    msg = str(no_convergence(case, unphysical))
+    assert "did not converge" not in msg and "unphysical (local Mach number 2.10)" in msg

@@ -323,7 +323,7 @@ def test_bad_input_messages(no_heavy_work, args, words):
 def test_no_convergence_exit_3(json_flag):
     line = one_line_error(response("--max-iter", "1", *json_flag), 3)
     assert "did not converge" in line and "NACA 0012 at M = 0.5, alpha = 1 deg on 65x25" in line
-    assert "after 1 Newton step;" in line and "--max-iter" in line
+    assert "after 1 Newton step;" in line and "--max-iter" in line and ", target 1e-10, after" in line
 
 
 def test_no_convergence_on_a_terminal_clears_the_line():

@@ -143,11 +143,13 @@ def test_shock_without_oscillation(case, request):
 def test_not_converged_is_an_error(grid_default, disc_default):
     with pytest.raises(steady.ConvergenceError) as e:
         steady.solve_steady(grid_default, 0.7, 2.0, disc=disc_default, max_iter=1, continuation_start=0.8)
-    assert e.value.residual > 1e-10 and e.value.converged_grid is None
+    assert e.value.residual > 1e-10 and e.value.converged_grid is None and e.value.tolerance == 1e-10
     assert "a lower Mach number, a smaller angle of attack or a larger max_iter" in str(e.value)
+    assert f"(scaled residual {e.value.residual:.3g}, target 1e-10, after " in str(e.value)
     # a failure on the finest grid of a sequence names the coarser grid that converged
-    msg = steady.non_convergence_message(0.8, 0.0, 3e-6, 40, (513, 201), (257, 101))
+    msg = steady.non_convergence_message(0.8, 0.0, 3.85e-10, 40, (513, 201), (257, 101), 1e-10)
     assert "on 513x201" in msg and "the 257x101 grid of the grid sequence (every other node) did converge" in msg
+    assert "(scaled residual 3.85e-10, target 1e-10, after 40 steps)" in msg
 
 
 def test_grid_sequence_gives_the_cold_start_solution(grid_default, disc_default, transonic_sym):

@@ -357,10 +357,16 @@ def emit(args: argparse.Namespace, stdout: TextIO, result: dict, text: Callable[
 
 
 def no_convergence(case: FlowCase, exc: ConvergenceError) -> NoConvergence:
-    """The one-line error (exit 3) of a steady solve of ``case`` that did not converge."""
+    """The one-line error (exit 3) of a steady solve of ``case`` that did not converge: the last scaled residual and
+    its target, the Newton steps and what to try. A solve that reached its target on an unphysical state (a
+    ConvergenceError too) keeps the solver's own message, which says why."""
+    tol = getattr(exc, "tolerance", None)
+    if tol is not None and exc.residual <= tol:
+        return NoConvergence(f"no physical steady flow for {case.describe()}: {one_line(exc)}")
     steps = len(exc.history)
+    target = "" if tol is None else f", target {tol:g}"
     return NoConvergence(
-        f"Newton's method did not converge for {case.describe()}: last scaled residual {exc.residual:.3e} "
+        f"Newton's method did not converge for {case.describe()}: last scaled residual {exc.residual:.3g}{target}, "
         f"after {steps} Newton step{'' if steps == 1 else 's'}; {convergence_hint(exc)}")
 
 
