@@ -170,6 +170,41 @@ def test_section_presets_of_the_help_are_the_core_presets():
     assert p.returncode == 0 and all(name in p.stdout for name in PRESETS)
 
 
+def _parsers():
+    """(command words, parser) of the top level and of every subcommand, nested ones (record boundary) included."""
+    import argparse
+
+    from eigenfoil.explorer.cli import build_parser
+
+    out, todo = [], [((), build_parser())]
+    while todo:
+        words, parser = todo.pop(0)
+        out.append((words, parser))
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                todo += [(words + (name,), sub) for name, sub in action.choices.items()]
+    return out
+
+
+@pytest.mark.parametrize("words, parser", [pytest.param(w, p, id=" ".join(w) or "eigenfoil") for w, p in _parsers()])
+def test_help_names_only_options_of_its_command(words, parser):
+    """Every --option in a command's --help is one that command takes (record's once named flutter's --method)."""
+    import re
+
+    text = parser.format_help()
+    takes = {s for action in parser._actions for s in action.option_strings}
+    named = set(re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", text))
+    assert named and not named - takes, f"'{' '.join(('eigenfoil',) + words)} --help' names {sorted(named - takes)}"
+
+
+def test_damping_is_an_option_of_flutter_only():
+    """Structural damping needs --method vg, which only flutter has: boundary and record do not take it."""
+    for command in (["boundary"], ["record"], ["record", "boundary"]):
+        p = run(*command, "--airfoil", "naca0012", "--alpha", "0", "--mach", "0.5", "--damping-h=0.01", "-o",
+                "x.out")
+        assert "unrecognized arguments: --damping-h=0.01" in assert_one_line_error(p, 2)
+
+
 def test_console_script_if_installed():
     exe = Path(sys.executable).with_name("eigenfoil")
     if not exe.exists():

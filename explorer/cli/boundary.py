@@ -37,8 +37,8 @@ SCHEDULER_ENV = "EIGENFOIL_SCHEDULER"
 
 NAME = "boundary"
 HELP = "flutter boundary against Mach number, points in parallel (local processes or a Dask cluster)"
-DESCRIPTION = """Compute the flutter point (--method rom of 'eigenfoil flutter') at each Mach number, in parallel on
-local worker processes or on an existing Dask distributed cluster (--scheduler or EIGENFOIL_SCHEDULER), appending
+DESCRIPTION = """Compute the flutter point (the Arnoldi-Ritz root locus, the default method of 'eigenfoil flutter')
+at each Mach number, in parallel on local worker processes or on an existing Dask distributed cluster (--scheduler or EIGENFOIL_SCHEDULER), appending
 each CSV row as its point finishes; a rerun skips the finished points."""
 EPILOG = """Exit codes: 0 ok (rows may report no flutter or no convergence), 2 bad input or unreachable scheduler."""
 

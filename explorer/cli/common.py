@@ -77,10 +77,12 @@ STRUCTURE_OPTIONS = (("a", "a", "elastic axis, semichords aft of mid-chord (x_ea
                      ("x_alpha", "x-alpha", "centre of gravity aft of the elastic axis, semichords"),
                      ("r_alpha2", "r-alpha2", "squared radius of gyration about the elastic axis, semichords^2 (> 0)"),
                      ("mu", "mu", "mass ratio m / (pi rho b^2) (> 0)"),
-                     ("omega_ratio", "omega-ratio", "omega_h / omega_alpha (> 0)"),
-                     ("damping_h", "damping-h", "hysteretic structural damping g_h of plunge (>= 0; --method vg only)"),
-                     ("damping_alpha", "damping-alpha", "hysteretic structural damping g_alpha of pitch (>= 0; "
-                      "--method vg only)"))
+                     ("omega_ratio", "omega-ratio", "omega_h / omega_alpha (> 0)"))
+#: The structural damping of the section: only ``flutter`` takes it (with --method vg: hysteretic damping is defined
+#: for harmonic motion only, not for the root locus that ``boundary`` and ``record`` compute).
+DAMPING_OPTIONS = (("damping_h", "damping-h", "hysteretic structural damping g_h of plunge (>= 0; --method vg only)"),
+                   ("damping_alpha", "damping-alpha", "hysteretic structural damping g_alpha of pitch (>= 0; "
+                    "--method vg only)"))
 
 
 class Parser(argparse.ArgumentParser):
@@ -492,12 +494,13 @@ def warnings_to(stderr):
                 warnings.showwarning(w.message, w.category, w.filename, w.lineno)
 
 
-def add_structure_arguments(p) -> None:
-    """--structure PRESET and one option per parameter of the typical section (STRUCTURE_OPTIONS)."""
+def add_structure_arguments(p, damping: bool = False) -> None:
+    """--structure PRESET and one option per parameter of the typical section (STRUCTURE_OPTIONS; with ``damping``,
+    for a command with --method vg, DAMPING_OPTIONS too)."""
     p.add_argument("--structure", default="isogai-a", metavar="PRESET",
                    help=f"typical-section preset: {', '.join(SECTION_PRESETS)} (default isogai-a, the paper's case "
                    "A)")
-    for attr, opt, text in STRUCTURE_OPTIONS:
+    for attr, opt, text in STRUCTURE_OPTIONS + (DAMPING_OPTIONS if damping else ()):
         p.add_argument(f"--{opt}", dest=f"s_{attr}", type=float, default=None, metavar="V",
                        help=f"{text}; overrides the preset")
 
@@ -521,15 +524,15 @@ def typical_section(args):
         raise InputError(f"argument --structure: unknown preset {args.structure!r} (choose from "
                              f"{', '.join(PRESETS)})")
     over = {}
-    for attr, opt, _ in STRUCTURE_OPTIONS:
-        v = getattr(args, f"s_{attr}")
+    for attr, opt, _ in STRUCTURE_OPTIONS + DAMPING_OPTIONS:
+        v = getattr(args, f"s_{attr}", None)  # (no damping options on every command)
         if v is not None:
             over[attr] = finite(f"--{opt}", v)
     try:
         return replace(PRESETS[args.structure], **over)
     except ValueError as exc:
         msg = str(exc).replace("TypicalSection: ", "")
-        for attr, opt, _ in STRUCTURE_OPTIONS[1:]:  # ('a' is only ever reported as non-finite, checked above)
+        for attr, opt, _ in (STRUCTURE_OPTIONS + DAMPING_OPTIONS)[1:]:  # ('a' is only ever reported as non-finite)
             msg = re.sub(rf"\b{attr}\b", f"--{opt}", msg)
         raise InputError(f"structure: {msg}") from None
 

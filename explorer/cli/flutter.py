@@ -51,7 +51,7 @@ def add_parser(sub) -> None:
     fl = sub.add_parser(NAME, help=HELP, description=DESCRIPTION, epilog=EPILOG)
     add_case_arguments(fl)
     add_far_field_argument(fl)
-    add_structure_arguments(fl)
+    add_structure_arguments(fl, damping=True)
     fl.add_argument("--method", default="rom", choices=("rom", "vg"),
                     help="rom: root locus of the Arnoldi-Ritz model (default); vg: V-g from the direct response")
     add_rom_arguments(fl)
