@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .conventions import DEFAULT_STATES, MOTIONS, OUTPUTS, ROM_METHODS, rom_method
+from .conventions import DEFAULT_STATES, MIN_STATES, MOTIONS, OUTPUTS, ROM_METHODS, check_states, rom_method
 from .eigenmodes import (
     Box,
     Circle,
@@ -55,7 +55,8 @@ from .unsteady import (
 __all__ = ["MOTIONS", "OUTPUTS", "METHODS", "AeroROM", "RomResponse", "ROMWarning", "KrylovWarning",
            "ValidityWarning", "spectrum", "arnoldi", "eigen", "build", "parse_region", "DEFAULT_SHIFT",
            "DEFAULT_STATES", "DEFAULT_REGION", "DEFAULT_CORRECTIONS", "RESIDUAL_WARN", "ERROR_FLOOR", "RomCheck",
-           "check", "check_points", "relative_errors", "check_shift", "check_states"]
+           "check", "check_points", "relative_errors", "check_shift", "check_states",
+           "MIN_STATES"]
 
 METHODS = ROM_METHODS
 DEFAULT_SHIFT = 0.5 + 0.5j  # Arnoldi-Ritz, as in the paper
@@ -261,14 +262,6 @@ def check_shift(shift) -> complex:
     return s
 
 
-def check_states(states, minimum: int = 1, why: str = "") -> int:
-    """The number of ROM states as an int; ValueError below ``minimum`` (``why`` says why that minimum)."""
-    k = int(states)
-    if k < minimum:
-        raise ValueError(f"states must be >= {minimum}{why}, got {k}")
-    return k
-
-
 def _reduced(ops: LinearOperators) -> dict:
     """The full-order model's inputs and outputs in the reductors' keywords (the order of core.conventions)."""
     T, T1 = ops.output_operators
@@ -277,8 +270,8 @@ def _reduced(ops: LinearOperators) -> dict:
 
 def arnoldi(ops: LinearOperators, states: int = DEFAULT_STATES, shift=DEFAULT_SHIFT, callback=None,
             factor: PencilFactor | None = None) -> AeroROM:
-    """Block Arnoldi-Ritz model (14)-(23) with ``states`` states about the complex ``shift``, from the six starting
-    vectors (b0, b1, b2 of plunge and pitch). ``factor``: the LU of Q(shift) if the caller has one;
+    """Block Arnoldi-Ritz model (14)-(23) with ``states`` states (at least MIN_STATES, the first block) about the
+    complex ``shift``, from the six starting vectors (b0, b1, b2 of plunge and pitch). ``factor``: the LU of Q(shift) if the caller has one;
     ``callback(done, k)`` after each block."""
     states = check_states(states)
     shift = check_shift(shift)

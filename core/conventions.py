@@ -11,7 +11,8 @@
 * Reduced-order methods: ROM_METHODS, with the older spellings of ROM_ALIASES accepted everywhere.
 * Far fields of the unsteady flow: FAR_FIELDS, the first the default -- "layer" (the absorbing layer beyond the outer
   circle, core.absorbing_layer) and "local" (the one-way condition on the outer circle itself, core.far_field).
-* Size of the block Arnoldi-Ritz model: DEFAULT_STATES states unless told otherwise.
+* Size of the block Arnoldi-Ritz model: DEFAULT_STATES states unless told otherwise, at least MIN_STATES (its first
+  block: b0, b1, b2 of each motion), checked by check_states everywhere (API, command line, explorer).
 * Typical sections by name: SECTION_PRESETS (their parameters: core.typical_section.PRESETS).
 * Ranges of values in one word (--mach, --omega): ``start:stop:count``, inclusive as numpy.linspace, the count an
   integer >= 2 (count_range) -- never a step.
@@ -21,7 +22,7 @@ from __future__ import annotations
 import math
 
 __all__ = ["MOTIONS", "OUTPUTS", "ROM_METHODS", "ROM_ALIASES", "ROM_NAMES", "rom_method", "FAR_FIELDS", "far_field_name",
-           "count_range", "DEFAULT_STATES", "SECTION_PRESETS"]
+           "count_range", "DEFAULT_STATES", "MIN_STATES", "check_states", "SECTION_PRESETS"]
 
 MOTIONS = ("plunge", "pitch")
 OUTPUTS = ("cl", "cm")
@@ -57,6 +58,19 @@ def far_field_name(name: str) -> str:
 # with 37 (benchmarks/flutter.py agreement); the shift tuned to the flutter point (core.flutter_case) brings 37 states
 # within 0.01%, but a fixed-shift model must cover the lightly damped far-field modes of transonic Mach numbers.
 DEFAULT_STATES = 121
+#: The smallest block Arnoldi-Ritz model: its first block, the starting vectors b0, b1, b2 of each motion (equations
+#: (14)-(16)); a smaller one does not even hold the quasi-steady response of both motions.
+MIN_STATES = 3 * len(MOTIONS)
+
+
+def check_states(states) -> int:
+    """The number of states of a block Arnoldi-Ritz model as an int; ValueError below MIN_STATES (the one message
+    of that minimum, wherever a model size is given)."""
+    k = int(states)
+    if k < MIN_STATES:
+        raise ValueError(f"an Arnoldi-Ritz model needs at least {MIN_STATES} states (one block: b0, b1, b2 of plunge "
+                         f"and pitch), got {k}")
+    return k
 
 #: The names of core.typical_section.PRESETS, the default first (here, without numpy, for the command line's help).
 SECTION_PRESETS = ("isogai-a", "theodorsen-check")

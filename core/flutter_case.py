@@ -121,7 +121,7 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
     check_condition(mach, alpha)
     far_field = far_field_name(far_field)
     ni, nj = _grid_shape(grid)
-    states = check_states(states, 6, " (one Arnoldi block of plunge and pitch)")
+    states = check_states(states)
     shift = check_shift_or_auto(shift)
     if u_bar is None:
         u = default_u_bar(sec)

@@ -26,7 +26,7 @@ from typing import Any, Callable
 import numpy as np
 from eigenfoil.core import aeroelastic as ae
 from eigenfoil.core import airfoil_rom
-from eigenfoil.core.conventions import FAR_FIELDS, MOTIONS, ROM_NAMES, rom_method
+from eigenfoil.core.conventions import FAR_FIELDS, MOTIONS, ROM_NAMES, check_states, rom_method
 from eigenfoil.core.eigenmodes import blas_threads, count, eigenmodes
 from eigenfoil.core.geometry import load_airfoil
 from eigenfoil.core.grid import make_ogrid
@@ -76,7 +76,7 @@ class RomSpec:
 
     method: str = "arnoldi"
     shift: complex = 0.5 + 0.5j
-    states: int = 40  # Arnoldi-Ritz
+    states: int = 40  # Arnoldi-Ritz, at least core.conventions.MIN_STATES
     modes: int = 40  # eigenmode model: the modes nearest the shift
     corrections: int = 3  # eigenmode model: static corrections Nc
 
@@ -87,6 +87,7 @@ class RomSpec:
             if not isinstance(v, (int, np.integer)) or v < (0 if name == "corrections" else 1):
                 raise ValueError(f"{name} must be a {'non-negative' if name == 'corrections' else 'positive'} "
                                  f"integer, got {v!r}")
+        check_states(self.states)  # the one minimum of an Arnoldi-Ritz model, with its message
         if not (math.isfinite(self.shift.real) and math.isfinite(self.shift.imag)):
             raise ValueError(f"the shift must be a finite complex number, got {self.shift!r}")
 

@@ -27,7 +27,7 @@ from typing import Any, Callable
 
 import numpy as np
 from eigenfoil.core.aeroelastic import root_locus
-from eigenfoil.core.conventions import MOTIONS
+from eigenfoil.core.conventions import MIN_STATES, MOTIONS
 from eigenfoil.core.eigenmodes import blas_threads
 from eigenfoil.core.files import atomic_write
 from eigenfoil.core.steady import ConvergenceError
@@ -188,7 +188,7 @@ class Explorer:
             self.method_in = gui.add_dropdown("Method", tuple(METHODS.values()), initial_value=METHODS[r.method])
             self.shift_re_in = gui.add_slider("Shift Re", -1.0, 2.0, 0.05, float(r.shift.real))
             self.shift_im_in = gui.add_slider("Shift Im", -0.5, 3.0, 0.05, float(r.shift.imag))
-            self.states_in = gui.add_slider("States (Arnoldi)", 2, PREFETCH_STATES, 1, int(r.states))
+            self.states_in = gui.add_slider("States (Arnoldi)", MIN_STATES, PREFETCH_STATES, 1, int(r.states))
             self.modes_in = gui.add_slider("Modes (eigenmode)", 1, 200, 1, int(r.modes))
             self.corrections_in = gui.add_slider("Static corrections", 0, 6, 1, int(r.corrections))
         with gui.add_folder("Flutter"):

@@ -205,6 +205,47 @@ def test_damping_is_an_option_of_flutter_only():
         assert "unrecognized arguments: --damping-h=0.01" in assert_one_line_error(p, 2)
 
 
+STATES_CASE = ["--airfoil", "naca0012", "--mach", "0.5", "--alpha", "0", "--grid", "33x13"]
+
+
+@pytest.mark.parametrize("argv", [
+    ["flutter", *STATES_CASE],
+    ["response", *STATES_CASE, "--motion", "pitch", "--omega", "0:1:3", "--method", "arnoldi"],
+    ["boundary", *STATES_CASE, "-o", "never.csv"],
+    ["record", *STATES_CASE, "-o", "never.rrd"],
+    ["record", "boundary", *STATES_CASE, "-o", "never.rrd"],
+    ["explore", *STATES_CASE],
+], ids=lambda argv: " ".join(argv[:2]) if argv[1] == "boundary" else argv[0])
+def test_one_minimum_of_states_everywhere(argv, capsys):
+    """One minimum of the Arnoldi-Ritz model size (core.conventions.MIN_STATES = 6, its first block) and one message,
+    on every command with --states, in the API (airfoil_rom, flutter_case) and in the explorer's RomSpec."""
+    from eigenfoil.core.conventions import MIN_STATES
+    from eigenfoil.explorer.cli import main
+    from eigenfoil.explorer.cli.common import states_option
+
+    words = ("an Arnoldi-Ritz model needs at least 6 states (one block: b0, b1, b2 of plunge and pitch), got 5")
+    assert MIN_STATES == 6 and states_option(6) == 6
+    assert main([*argv, "--states", "5"]) == 2
+    out = capsys.readouterr()
+    assert out.out == "" and out.err == f"eigenfoil: error: argument --states: {words}\n"
+    assert not Path("never.csv").exists() and not Path("never.rrd").exists()
+    assert main([argv[0], "--help"]) == 0 and f"{MIN_STATES}.." in " ".join(capsys.readouterr().out.split())
+
+
+def test_one_minimum_of_states_in_the_api():
+    from eigenfoil.core import airfoil_rom
+    from eigenfoil.core.flutter_case import run_case
+    from eigenfoil.explorer.analysis import PREFETCH_STATES, RomSpec
+    from eigenfoil.explorer.cli.explore import MAX_EXPLORER_STATES
+
+    words = r"an Arnoldi-Ritz model needs at least 6 states \(one block: b0, b1, b2 of plunge and pitch\), got 5"
+    for check in (lambda: airfoil_rom.check_states(5), lambda: RomSpec(states=5),
+                  lambda: run_case("naca0012", 0.5, 0.0, grid=(33, 13), states=5)):  # refused before any work
+        with pytest.raises(ValueError, match=words):
+            check()
+    assert RomSpec(states=6).states == 6 and MAX_EXPLORER_STATES == PREFETCH_STATES
+
+
 def test_console_script_if_installed():
     exe = Path(sys.executable).with_name("eigenfoil")
     if not exe.exists():

@@ -152,8 +152,8 @@ def test_bad_regions(kind, values, words):
 
 
 def test_bad_model_options(ops):
-    with pytest.raises(ValueError, match="states must be >= 1"):
-        airfoil_rom.arnoldi(ops, states=0)
+    with pytest.raises(ValueError, match="an Arnoldi-Ritz model needs at least 6 states"):
+        airfoil_rom.arnoldi(ops, states=5)
     with pytest.raises(ValueError, match="finite"):
         airfoil_rom.arnoldi(ops, shift=complex("nan+1j"))
     with pytest.raises(ValueError, match="corrections"):
@@ -270,7 +270,7 @@ def test_check_against_the_direct_solution(ops, direct):
     w = airfoil_rom.check_points(W, 5)
     np.testing.assert_array_equal(w, W[[0, 5, 10, 15, 20]])  # evenly spread by index, both ends
     idx = [int(np.argmin(np.abs(W - x))) for x in w]
-    for states in (4, 400):
+    for states in (6, 400):
         rom = airfoil_rom.arnoldi(ops, states, 0.5 + 0.5j)
         Y = rom.coefficients(w)
         for k, motion in enumerate(airfoil_rom.MOTIONS):
@@ -280,7 +280,7 @@ def test_check_against_the_direct_solution(ops, direct):
             expected = np.abs(Y[:, :, k] - ref) / np.maximum(A, 0.1 * A.max(axis=0))
             np.testing.assert_allclose(c.cl_error, expected[:, 0], rtol=1e-6, atol=1e-12)
             np.testing.assert_allclose(c.cm_error, expected[:, 1], rtol=1e-6, atol=1e-12)
-            assert (c.max_error > 0.01) if states == 4 else (c.max_error < 1e-9), (states, motion, c.max_error)
+            assert (c.max_error > 0.01) if states == 6 else (c.max_error < 1e-9), (states, motion, c.max_error)
     assert list(airfoil_rom.check_points([0.0, 1.0, 1.0, 2.0], 9)) == [0.0, 1.0, 2.0]  # fewer distinct than asked
     with pytest.raises(ValueError, match=">= 1"):
         airfoil_rom.check_points(W, 0)
@@ -337,7 +337,7 @@ RESP = ["response", *CASE, "--motion", "pitch", "--omega", "0:1:3"]
     (["eigen", *CASE, "--circle", "0,0.5,1", "--shift", "a,b"], "--shift: expected 2"),
     (["eigen", *CASE, "--circle", "0,0.5,1", "--shift", "nan,1"], "--shift: must be finite"),
     (["eigen", *CASE, "--circle", "0,0.5,1", "--box", "0,1,0,1"], "not allowed with argument"),
-    ([*RESP, "--method", "arnoldi", "--states", "0"], "--states: must be between 1"),
+    ([*RESP, "--method", "arnoldi", "--states", "0"], "--states: an Arnoldi-Ritz model needs at least 6 states"),
     ([*RESP, "--method", "arnoldi", "--shift", "1"], "--shift: expected 2"),
     ([*RESP, "--method", "arnoldi", "--corrections", "3"], "--corrections: only with --method eigen"),
     ([*RESP, "--method", "eigen", "--states", "30"], "--states: only with --method arnoldi"),
@@ -453,5 +453,5 @@ def test_response_help_states_the_defaults(capsys):
     code, out, err = run(["response", "--help"])
     text = " ".join((out + capsys.readouterr().out).split())
     assert code == 0, err
-    assert f"number of states, >= 1 (default {airfoil_rom.DEFAULT_STATES})" in text
+    assert f"number of states, {airfoil_rom.MIN_STATES}..2000 (default {airfoil_rom.DEFAULT_STATES})" in text
     assert f"static corrections, 0..10 (default {airfoil_rom.DEFAULT_CORRECTIONS})" in text

@@ -29,7 +29,14 @@ from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Callable, TextIO
 
-from eigenfoil.core.conventions import DEFAULT_STATES, FAR_FIELDS, SECTION_PRESETS, count_range
+from eigenfoil.core.conventions import (
+    DEFAULT_STATES,
+    FAR_FIELDS,
+    MIN_STATES,
+    SECTION_PRESETS,
+    check_states,
+    count_range,
+)
 
 if TYPE_CHECKING:  # annotations only: the command line starts without the numerical core
     from eigenfoil.core.steady import ConvergenceError, SteadyFlow
@@ -508,7 +515,7 @@ def add_structure_arguments(p, damping: bool = False) -> None:
 def add_rom_arguments(p) -> None:
     """--states, --shift RE,IM|auto and --u-max of the flutter model (the Arnoldi-Ritz root locus)."""
     p.add_argument("--states", type=int, default=None, metavar="K",
-                   help=f"Arnoldi-Ritz model size (default {DEFAULT_STATES})")
+                   help=f"Arnoldi-Ritz model size, {MIN_STATES}..{MAX_STATES} (default {DEFAULT_STATES})")
     p.add_argument("--shift", default=None, metavar="RE,IM|auto",
                    help="complex shift of the Arnoldi-Ritz model (default auto: tuned to the flutter frequency, "
                         "0.1 + j omega_f, starting from 0.5,0.5; '--shift=-0.2,1' if RE < 0)")
@@ -542,9 +549,7 @@ def rom_options(args, section):
     if getattr(args, "method", "rom") == "rom" and (section.damping_h or section.damping_alpha):
         raise InputError("structural damping (--damping-h, --damping-alpha) needs --method vg: hysteretic "
                              "damping is defined for harmonic motion only, not for the root locus")
-    states = DEFAULT_STATES if args.states is None else args.states
-    if not 6 <= states <= MAX_STATES:
-        raise InputError(f"argument --states: must be between 6 and {MAX_STATES}, got {states}")
+    states = states_option(DEFAULT_STATES if args.states is None else args.states)
     shift = "auto" if args.shift in (None, "auto") else parse_shift(args.shift)
     u_max = args.u_max
     if u_max is not None:
@@ -553,6 +558,18 @@ def rom_options(args, section):
             raise InputError(f"argument --u-max: must lie in 0.5 < U <= 10000 (the search starts at u_bar = "
                                  f"0.5), got {u_max:g}")
     return states, shift, u_max
+
+
+def states_option(states: int) -> int:
+    """A checked --states: MIN_STATES (core.conventions.check_states, with its message) to MAX_STATES; InputError
+    otherwise."""
+    try:
+        check_states(states)
+    except ValueError as exc:
+        raise InputError(f"argument --states: {one_line(exc)}") from None
+    if states > MAX_STATES:
+        raise InputError(f"argument --states: at most {MAX_STATES}, got {states}")
+    return states
 
 
 def structure_json(s) -> dict:

@@ -16,9 +16,11 @@ import signal
 import threading
 from typing import TextIO
 
-from eigenfoil.core.conventions import ROM_ALIASES, ROM_METHODS
+from eigenfoil.core.conventions import MIN_STATES, ROM_ALIASES, ROM_METHODS
 
-from .common import InputError, add_far_field_argument, airfoil, one_line
+from .common import InputError, add_far_field_argument, airfoil, one_line, states_option
+
+MAX_EXPLORER_STATES = 160  # the top of the explorer's states slider (explorer/analysis.py PREFETCH_STATES)
 
 NAME = "explore"
 HELP = "serve the browser explorer of a case (viser): live ROM, root locus and flutter"
@@ -43,7 +45,8 @@ def add_parser(sub) -> None:
     add_far_field_argument(p)
     p.add_argument("--method", default="arnoldi", choices=ROM_METHODS + tuple(ROM_ALIASES), metavar="arnoldi|eigen",
                    help="initial ROM method (eigenmode: the older spelling of eigen)")
-    p.add_argument("--states", type=int, default=40, metavar="K", help="initial Arnoldi-Ritz states (default 40)")
+    p.add_argument("--states", type=int, default=40, metavar="K",
+                   help=f"initial Arnoldi-Ritz states, {MIN_STATES}..{MAX_EXPLORER_STATES} (default 40)")
     p.add_argument("--shift", default="0.5,0.5", metavar="RE,IM", help="initial complex shift (default 0.5,0.5)")
     p.add_argument("--host", default="127.0.0.1",
                    help="address to listen on (default 127.0.0.1; any other address is reachable by others: a "
@@ -81,12 +84,14 @@ def _specs(args):
         raise InputError(f"argument --shift: expected RE,IM (two numbers), got {args.shift!r}") from None
     if not (0 < args.port < 65536):
         raise InputError(f"argument --port: 1..65535, got {args.port}")
+    states = states_option(args.states)
+    if states > MAX_EXPLORER_STATES:
+        raise InputError(f"argument --states: at most {MAX_EXPLORER_STATES} (the explorer's slider range), got "
+                         f"{states}")
     try:
-        rom = RomSpec(args.method, complex(re_s, im_s), int(args.states))
+        rom = RomSpec(args.method, complex(re_s, im_s), states)
     except ValueError as exc:
         raise InputError(f"{exc}") from None
-    if not 2 <= args.states <= 160:
-        raise InputError(f"argument --states: 2..160 (the explorer's slider range), got {args.states}")
     return CaseSpec(args.airfoil, float(args.mach), float(args.alpha), grid, float(args.radius), args.structure,
                     far_field=args.far_field), rom
 

@@ -21,7 +21,7 @@ import math
 from pathlib import Path
 from typing import TextIO
 
-from eigenfoil.core.conventions import DEFAULT_STATES, ROM_ALIASES, rom_method
+from eigenfoil.core.conventions import DEFAULT_STATES, MIN_STATES, ROM_ALIASES, rom_method
 
 from .common import (
     MAX_CORRECTIONS,
@@ -43,6 +43,7 @@ from .common import (
     plain,
     progress_line,
     solve_and_linearise,
+    states_option,
     version,
     warnings_to,
 )
@@ -90,7 +91,8 @@ def add_response_options(rs: argparse.ArgumentParser, methods) -> None:
                     help="direct (one sparse LU per frequency, the default), eigen (eigenmodes in a region plus "
                     "static corrections) or arnoldi (block Arnoldi-Ritz)")
     add_shift_argument(rs, "eigen: the region's centre; arnoldi: 0.5,0.5")
-    rs.add_argument("--states", type=int, metavar="K", help="arnoldi: number of states, >= 1 (default 121)")
+    rs.add_argument("--states", type=int, metavar="K",
+                    help=f"arnoldi: number of states, {MIN_STATES}..{MAX_STATES} (default {DEFAULT_STATES})")
     rs.add_argument("--corrections", type=int, metavar="NC",
                     help=f"eigen: number of static corrections, 0..{MAX_CORRECTIONS} (default 5)")
     add_region_arguments(rs, required=False, with_count=False)
@@ -119,9 +121,7 @@ def response_options(args: argparse.Namespace) -> dict:
     save = None if getattr(args, "save_model", None) is None else _model_path(args.save_model)
     shift = parse_shift(args.shift)
     if method == "arnoldi":
-        states = DEFAULT_STATES if args.states is None else args.states
-        if not 1 <= states <= MAX_STATES:
-            raise err(f"argument --states: must be between 1 and {MAX_STATES}, got {states}")
+        states = states_option(DEFAULT_STATES if args.states is None else args.states)
         return {"states": states, "shift": airfoil_rom.DEFAULT_SHIFT if shift is None else shift, "check": check,
                 "save_model": save}
     nc = airfoil_rom.DEFAULT_CORRECTIONS if args.corrections is None else args.corrections
