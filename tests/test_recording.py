@@ -584,3 +584,67 @@ def test_interrupting_a_served_recording_leaves_nothing(tmp_path, rerun_env):
     for c in children:
         assert not psutil.pid_exists(c) or psutil.Process(c).status() == psutil.STATUS_ZOMBIE
     assert listeners_on(w) == [] and listeners_on(g) == []
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# progress on a terminal
+
+SMALL = ["--airfoil", "naca0012", "--alpha", "0", "--grid", "33x13", "--states", "12", "--count", "4"]
+SMALL_CASE = ["record", *SMALL, "--mach", "0.5", "--omega", "0:1:3", "--modes", "1", "--phases", "2"]
+SMALL_SWEEP = ["record", "boundary", *SMALL, "--mach", "0.5,0.6"]
+
+
+def run_on_a_terminal(argv, cwd) -> tuple[int, str, str]:
+    """Run ``python -m eigenfoil.explorer ARGV`` with stderr on a pseudo-terminal: (exit code, stdout, stderr)."""
+    import pty
+    import threading
+
+    master, slave = pty.openpty()
+    chunks = []
+
+    def drain():
+        while True:
+            try:
+                data = os.read(master, 4096)
+            except OSError:
+                return
+            if not data:
+                return
+            chunks.append(data)
+
+    reader = threading.Thread(target=drain, daemon=True)
+    reader.start()
+    env = dict(os.environ, PYTHONPATH=str(ROOT), OPENBLAS_NUM_THREADS="1")
+    try:
+        p = subprocess.run([sys.executable, "-m", "eigenfoil.explorer", *argv], cwd=cwd, env=env, stdout=subprocess.PIPE,
+                           stderr=slave, stdin=subprocess.DEVNULL, text=True, timeout=300)
+    finally:
+        os.close(slave)
+        reader.join(timeout=10)
+        os.close(master)
+    return p.returncode, p.stdout, b"".join(chunks).decode()
+
+
+@pytest.mark.parametrize("argv, stages", [
+    (SMALL_CASE, ["Newton step", "steady", "linearise", "rom", "locus", "eigenmodes in count(4 nearest",
+                  "Krylov round", "recording 4 eigenvalues and 1 mode shapes", "frequency 3/3",
+                  "eigenmode model: 4 modes", "recording the responses and the root locus", "writing "]),
+    (SMALL_SWEEP, ["M = 0.5 (1/2) steady", "Newton step", "M = 0.6 (2/2) linearise", "M = 0.6 (2/2) rom",
+                   "M = 0.6 (2/2) locus", "M = 0.6 (2/2) eigenmodes in", "Krylov round", "writing "]),
+], ids=["record", "record boundary"])
+def test_record_shows_its_progress_on_a_terminal(tmp_path, argv, stages):
+    """record once printed nothing for a minute: on a terminal every stage shows on the progress line (stderr,
+    rewritten in place, cleared at the end); stdout has the results only."""
+    code, out, err = run_on_a_terminal([*argv, "-o", str(tmp_path / "p.rrd")], tmp_path)
+    assert code == 0, err
+    missing = [s for s in stages if s not in err]
+    assert not missing, (missing, err)
+    assert "\n" not in err.replace("\r\n", "\r").replace("\r", "") and err.endswith("\r\033[K")  # one line, cleared
+    assert out.splitlines()[-1].startswith(f"saved {tmp_path / 'p.rrd'}") and "Newton" not in out
+
+
+@pytest.mark.parametrize("argv, lines", [(SMALL_CASE, 1), (SMALL_SWEEP, 3)], ids=["record", "record boundary"])
+def test_record_without_a_terminal_prints_only_its_results(tmp_path, argv, lines):
+    code, out, err = run_cli([*argv, "-o", str(tmp_path / "q.rrd")])
+    assert code == 0 and err == "", err
+    assert len(out.splitlines()) == lines and out.splitlines()[-1].startswith(f"saved {tmp_path / 'q.rrd'}"), out

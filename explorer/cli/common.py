@@ -298,6 +298,16 @@ class Progress:
         self.show(f"Newton step {step.iteration:3d}  M = {step.mach:.4f}  residual {step.residual:.2e}  "
                   f"step length {step.step_length:.3g}  supersonic elements {step.supersonic_elements}")
 
+    def stage(self, stage: str, fraction: float) -> None:
+        """A ``progress(stage, fraction)`` callback (core.flutter_case.run_case): the stage and a bar of its part
+        done."""
+        self.show(f"{stage:<10} {'#' * round(20 * fraction):<20} {100 * fraction:3.0f}%")
+
+    def krylov(self, p) -> None:
+        """An eigenmodes callback (core.eigenmodes): the Krylov round, its stage and the work so far."""
+        self.show(f"Krylov round {p.round}: {p.stage}, {p.requested} requested, {p.matvecs} operator applications, "
+                  f"{p.seconds:.1f} s")
+
     def frequencies(self, omega):
         """A progress(k, n) callback for a frequency sweep over ``omega``: called after frequency k of n."""
 
@@ -319,7 +329,7 @@ class Progress:
 @contextmanager
 def progress_line(args: argparse.Namespace, stderr: TextIO):
     """A Progress on stderr if it is a terminal (and the output is not --json), else None; cleared on exit."""
-    progress = Progress(stderr) if not args.json and isatty(stderr) else None
+    progress = Progress(stderr) if not getattr(args, "json", False) and isatty(stderr) else None
     try:
         yield progress
     finally:  # leave the terminal line clean, whatever happened

@@ -103,14 +103,8 @@ def cmd_eigen(args: argparse.Namespace, stdout, stderr) -> int:
 
     with progress_line(args, stderr) as progress, blas_threads(1):
         flow, ops = solve_and_linearise(case, 0.25, progress)
-
-        def krylov(p):
-            if progress:
-                progress.show(f"Krylov round {p.round}: {p.stage}, {p.requested} requested, {p.matvecs} operator "
-                              f"applications, {p.seconds:.1f} s")
-
         with warnings_to(stderr):
-            spec = airfoil_rom.spectrum(ops, region, shift, callback=krylov)
+            spec = airfoil_rom.spectrum(ops, region, shift, callback=progress.krylov if progress else None)
     lam = spec.eigenvalues
     result = plain({
         "airfoil": case.foil.name, "mach": flow.mach, "alpha": flow.alpha_deg, "grid": list(flow.grid.shape),

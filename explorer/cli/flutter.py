@@ -108,13 +108,10 @@ def _flutter_rom(case, section, states, shift, u_max, with_locus, progress):
     from eigenfoil.core.flutter_case import run_case
     from eigenfoil.core.steady import ConvergenceError
 
-    def report(stage, fraction):
-        if progress:
-            progress.show(f"{stage:<10} {'#' * round(20 * fraction):<20} {100 * fraction:3.0f}%")
-
     try:
         c = run_case(case.foil, case.mach, case.alpha, grid_object=case.grid,
-                     section=section, states=states, shift=shift, u_bar=u_bar_grid(section, u_max), progress=report,
+                     section=section, states=states, shift=shift, u_bar=u_bar_grid(section, u_max),
+                     progress=progress.stage if progress else None,
                      steady_options={} if case.max_iter is None else {"max_iter": case.max_iter},
                      far_field=case.far_field)
     except ConvergenceError as exc:

@@ -13,6 +13,9 @@ everything to NAME.rrd (written atomically; the entity tree is in explorer/recor
 options are those of ``eigenfoil flutter``, the region options those of ``eigenfoil eigen``; ``--eigen-shift`` (once
 ``--sigma``, still accepted) is the shift of the eigenvalue search. With ``--serve`` every result is also streamed
 as it is computed to a Rerun web viewer on 127.0.0.1, whose address is printed first; it serves until Ctrl-C.
+On a terminal a progress line on stderr follows every stage (Newton steps, linearisation, Arnoldi-Ritz model, root
+locus, eigenmodes, responses, writing; for ``record boundary`` the point too); stdout has the results only (the
+summary line, and one line per Mach point of a sweep).
 
 Exit codes as the rest of the CLI: 0 ok, 2 bad input (one line on stderr, nothing written: no file under the final
 name and no temporary file), 3 no convergence, 130 interrupted (nothing written).
@@ -37,6 +40,7 @@ from .common import (
     parse_omega,
     parse_region,
     parse_shift,
+    progress_line,
     rom_options,
     say,
     sigterm_as_interrupt,
@@ -186,10 +190,13 @@ def cmd_record(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
 
     t_start = time.perf_counter()
     with sigterm_as_interrupt():
-        return _record(args, stdout, out, section, states, shift, u_bar, region, sigma, omega, case_in, t_start)
+        return _record(args, stdout, stderr, out, section, states, shift, u_bar, region, sigma, omega, case_in,
+                       t_start)
 
 
-def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, omega, case_in, t_start) -> int:
+def _record(args, stdout, stderr, out, section, states, shift, u_bar, region, sigma, omega, case_in, t_start) -> int:
+    """Compute and record one case, with a progress line on stderr if it is a terminal (every stage: Newton steps,
+    linearisation, Arnoldi-Ritz model, root locus, eigenmodes, responses, writing); then the one summary line."""
     import numpy as np
     from eigenfoil.core import airfoil_rom
     from eigenfoil.core.eigenmodes import blas_threads, eigenmodes
@@ -214,50 +221,50 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
             rf = recording.open()
         except R.RecordingError as exc:
             raise InputError(f"argument -o/--output: {exc}") from None
-        with recording, blas_threads(1):
+        with progress_line(args, stderr) as progress, recording, blas_threads(1):
             rec = rf.rec
-            stage_log = []
-
-            def progress(stage, fraction):
-                if fraction == 0.0:
-                    stage_log.append(stage)
-
-            newton = R.NewtonLogger(rec)
+            note = progress.show if progress else _quiet
+            newton = R.NewtonLogger(rec, chain=progress)
             steady_options = {"callback": newton}
             if args.max_iter is not None:
                 steady_options["max_iter"] = args.max_iter
             ni, nj = case_in.grid.shape
             try:
                 case = run_case(case_in.foil, case_in.mach, case_in.alpha, grid_object=case_in.grid,
-                                section=section, states=states, shift=shift, u_bar=u_bar, progress=progress,
-                                steady_options=steady_options, far_field=case_in.far_field)
+                                section=section, states=states, shift=shift, u_bar=u_bar,
+                                progress=progress.stage if progress else None, steady_options=steady_options,
+                                far_field=case_in.far_field)
             except ConvergenceError as exc:
                 raise no_convergence(case_in, exc) from None
             except ValueError as exc:
                 raise InputError(one_line(exc)) from None
             flow, ops = case.steady, case.ops
+            note("recording the grid and the steady flow")
             clock(R.log_grid, rec, flow.grid)
             clock(R.log_steady, rec, flow)
             clock(R.log_newton_plot, rec, flow.history)
 
             timings = {f"run_case: {k}": v for k, v in case.timings.items()}
             t0 = time.perf_counter()
-            spectrum = eigenmodes(ops.pencil, region=region, sigma=sigma, left=True, callback=R.KrylovLogger(rec))
+            note(f"eigenmodes in {region.describe()}")
+            spectrum = eigenmodes(ops.pencil, region=region, sigma=sigma, left=True,
+                                  callback=R.KrylovLogger(rec, chain=progress.krylov if progress else None))
             timings["eigenmodes"] = time.perf_counter() - t0
             ritz = case.rom.info.get("ritz")
+            note(f"recording {len(spectrum)} eigenvalues and {min(args.modes, len(spectrum))} mode shapes")
             clock(R.log_spectrum, rec, spectrum, ritz=ritz)
-            t0 = time.perf_counter()
             picked = clock(R.log_modes, rec, ops, spectrum, args.modes, args.phases)
 
             t0 = time.perf_counter()
             responses = {"direct": {}, "eigenmode": {}, "arnoldi": {}}
-            direct = frequency_response(ops, omega)
+            direct = frequency_response(ops, omega, progress=progress.frequencies(omega) if progress else None)
             timings["direct response"] = time.perf_counter() - t0
             for m in R.MOTIONS:
                 responses["direct"][m] = (direct[m].cl, direct[m].cm)
             emodel, emodel_note = None, "none (no eigenvalues in the region)"
             if len(spectrum):
                 t0 = time.perf_counter()
+                note(f"eigenmode model: {len(spectrum)} modes and {args.corrections} static corrections")
                 try:
                     emodel = airfoil_rom.eigen(ops, spec=spectrum, corrections=args.corrections).model
                 except ValueError as exc:  # e.g. left vectors missing for some eigenvalues
@@ -272,6 +279,7 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
             ya = case.rom.outputs(omega)
             for k, m in enumerate(R.MOTIONS):
                 responses["arnoldi"][m] = (ya[:, 0, k], ya[:, 1, k])
+            note("recording the responses and the root locus")
             clock(R.log_response, rec, omega, responses)
             clock(R.log_locus, rec, case.locus)
 
@@ -306,12 +314,17 @@ def _record(args, stdout, out, section, states, shift, u_bar, region, sigma, ome
                 locus_bounds=bounds_of(R.plane(ev)) if ev.size else None,
                 u_range=(R.sequence_of(case.locus.u_bar[0]), R.sequence_of(case.locus.u_bar[-1])),
                 omega_range=(R.sequence_of(omega[0]), R.sequence_of(omega[-1]))))
+            note(f"writing {out}")
             path = clock(rf.commit)
         _say_saved(stdout, path, t_start, clock, f"flutter: {case.locus.message}")
         return _serve_until_interrupt(stdout, viewer)
     finally:
         if viewer is not None:
             viewer.stop()
+
+
+def _quiet(text: str) -> None:
+    """The progress notes when stderr is not a terminal: none."""
 
 
 def _say_saved(stdout, path, t_start, clock, what: str) -> None:
@@ -380,10 +393,12 @@ def cmd_record_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO
                          shift, u_max, max_iter=args.max_iter, far_field=case_in.far_field)
     u_bar = u_bar_grid(bcase.section, bcase.u_hi, bcase.u_points)  # as core.flutter_boundary.compute_point
     with sigterm_as_interrupt():
-        return _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, time.perf_counter())
+        return _record_boundary(args, stdout, stderr, out, bcase, machs, u_bar, region, sigma, time.perf_counter())
 
 
-def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_start) -> int:
+def _record_boundary(args, stdout, stderr, out, bcase, machs, u_bar, region, sigma, t_start) -> int:
+    """Compute and record the sweep, a progress line on stderr if it is a terminal (the point, its stages, Newton
+    steps, eigenmodes), one line per finished point and the summary on stdout."""
     import numpy as np
     from eigenfoil.core.eigenmodes import blas_threads, eigenmodes
     from eigenfoil.core.flutter_boundary import shift_text
@@ -418,23 +433,25 @@ def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_st
         }
         timings = {}
         points, locus_pts = [], []
-        with recording, blas_threads(1):
+        with progress_line(args, stderr) as progress, recording, blas_threads(1):
             rec = rf.rec
             clock(R.log_info, rec, R.info_markdown(title, params, timings, BOUNDARY_NOTES))
             grid_logged = False
-            newton = R.NewtonLogger(rec)
+            newton = R.NewtonLogger(rec, chain=progress)
             opts = {"callback": newton}
             if bcase.max_iter is not None:
                 opts["max_iter"] = int(bcase.max_iter)
-            for m in machs:
+            for i, m in enumerate(machs, 1):
                 m = float(m)
                 newton.next_point(m)
+                stage = ((lambda name, f, at=f"M = {m:g} ({i}/{machs.size}) ": progress.stage(at + name, f))
+                         if progress else None)
                 t0 = time.perf_counter()
                 point = {"mach": m}
                 try:
                     case = run_case(bcase.airfoil, m, bcase.alpha, grid=tuple(bcase.grid), radius=bcase.radius,
                                     section=bcase.section, states=bcase.states, shift=bcase.shift, u_bar=u_bar,
-                                    steady_options=opts, far_field=bcase.far_field)
+                                    progress=stage, steady_options=opts, far_field=bcase.far_field)
                 except ConvergenceError as exc:
                     case, point["status"], message = None, "no-convergence", one_line(exc)
                 except (ValueError, ArithmeticError, np.linalg.LinAlgError, RuntimeError) as exc:
@@ -453,13 +470,18 @@ def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_st
                                      omega_bar=f.omega_bar, reduced_velocity=f.reduced_velocity)
                     if region is not None:
                         ops = case.ops
-                        spectrum = eigenmodes(ops.pencil, region=region, sigma=sigma, left=False)
+                        if progress:
+                            progress.show(f"M = {m:g} ({i}/{machs.size}) eigenmodes in {region.describe()}")
+                        spectrum = eigenmodes(ops.pencil, region=region, sigma=sigma, left=False,
+                                              callback=progress.krylov if progress else None)
                 clock(R.log_boundary_point, rec, m, case, spectrum, message)
                 if case is not None:
                     ev = case.locus.eigenvalues[:, case.locus.branch_is_structural]
                     locus_pts.append(R.plane(ev))
                 points.append(point)
                 timings[f"M = {m:g}"] = time.perf_counter() - t0
+                if progress:
+                    progress.clear()  # the point's line on stdout, below it the next point's progress
                 say(stdout, f"M = {m:g}: {message}")
             clock(R.log_boundary, rec, points)
             timings["recording (logging so far)"] = clock.seconds
@@ -471,6 +493,8 @@ def _record_boundary(args, stdout, out, bcase, machs, u_bar, region, sigma, t_st
             rf.send_blueprint(boundary_blueprint(
                 mach_range=mach_range, spectrum_bounds=bounds_of(spec_pts),
                 locus_bounds=bounds_of(np.concatenate(locus_pts)) if locus_pts else None))
+            if progress:
+                progress.show(f"writing {out}")
             path = clock(rf.commit)
         n_fl = sum(p["status"] == "flutter" for p in points)
         _say_saved(stdout, path, t_start, clock, f"{len(points)} Mach points, {n_fl} with flutter")
