@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .conventions import MOTIONS, OUTPUTS, ROM_METHODS, rom_method
+from .conventions import DEFAULT_STATES, MIN_STATES, MOTIONS, OUTPUTS, ROM_METHODS, check_states, rom_method
 from .eigenmodes import (
     Box,
     Circle,
@@ -55,15 +55,11 @@ from .unsteady import (
 __all__ = ["MOTIONS", "OUTPUTS", "METHODS", "AeroROM", "RomResponse", "ROMWarning", "KrylovWarning",
            "ValidityWarning", "spectrum", "arnoldi", "eigen", "build", "parse_region", "DEFAULT_SHIFT",
            "DEFAULT_STATES", "DEFAULT_REGION", "DEFAULT_CORRECTIONS", "RESIDUAL_WARN", "ERROR_FLOOR", "RomCheck",
-           "check", "check_points", "relative_errors", "check_shift", "check_states"]
+           "check", "check_points", "relative_errors", "check_shift", "check_states",
+           "MIN_STATES"]
 
 METHODS = ROM_METHODS
 DEFAULT_SHIFT = 0.5 + 0.5j  # Arnoldi-Ritz, as in the paper
-# 121, not the paper's 37-73: about the fixed shift 0.5 + 0.5j the flutter point of NACA 64A010 (alpha 1, Isogai A,
-# M 0.75 and 0.8) is within 0.035% of V-g of the direct response with 121 states, 0.14-0.64% with 73 and 2.1-3.5%
-# with 37 (benchmarks/flutter.py agreement); the shift tuned to the flutter point (core.flutter_case) brings 37 states
-# within 0.01%, but a fixed-shift model must cover the lightly damped far-field modes of transonic Mach numbers.
-DEFAULT_STATES = 121
 DEFAULT_REGION = circle(0.0, 0.5, 0.8)  # the paper's ROM1 (valid for 0 <= omega_bar <= 1)
 DEFAULT_CORRECTIONS = 5
 ERROR_FLOOR = 0.1  # of relative_errors: where a coefficient nearly vanishes, relative to this share of its largest value
@@ -266,14 +262,6 @@ def check_shift(shift) -> complex:
     return s
 
 
-def check_states(states, minimum: int = 1, why: str = "") -> int:
-    """The number of ROM states as an int; ValueError below ``minimum`` (``why`` says why that minimum)."""
-    k = int(states)
-    if k < minimum:
-        raise ValueError(f"states must be >= {minimum}{why}, got {k}")
-    return k
-
-
 def _reduced(ops: LinearOperators) -> dict:
     """The full-order model's inputs and outputs in the reductors' keywords (the order of core.conventions)."""
     T, T1 = ops.output_operators
@@ -282,8 +270,8 @@ def _reduced(ops: LinearOperators) -> dict:
 
 def arnoldi(ops: LinearOperators, states: int = DEFAULT_STATES, shift=DEFAULT_SHIFT, callback=None,
             factor: PencilFactor | None = None) -> AeroROM:
-    """Block Arnoldi-Ritz model (14)-(23) with ``states`` states about the complex ``shift``, from the six starting
-    vectors (b0, b1, b2 of plunge and pitch). ``factor``: the LU of Q(shift) if the caller has one;
+    """Block Arnoldi-Ritz model (14)-(23) with ``states`` states (at least MIN_STATES, the first block) about the
+    complex ``shift``, from the six starting vectors (b0, b1, b2 of plunge and pitch). ``factor``: the LU of Q(shift) if the caller has one;
     ``callback(done, k)`` after each block."""
     states = check_states(states)
     shift = check_shift(shift)

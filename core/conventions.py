@@ -13,10 +13,18 @@
   circle, core.absorbing_layer) and "local" (the one-way condition on the outer circle itself, core.far_field) --
   except for analyses that compute every eigenmode of a region of the complex plane, whose default is
   EIGEN_FAR_FIELD ("local": the layer's own modes would crowd such a region).
+* Size of the block Arnoldi-Ritz model: DEFAULT_STATES states unless told otherwise, at least MIN_STATES (its first
+  block: b0, b1, b2 of each motion), checked by check_states everywhere (API, command line, explorer).
+* Typical sections by name: SECTION_PRESETS (their parameters: core.typical_section.PRESETS).
+* Ranges of values in one word (--mach, --omega): ``start:stop:count``, inclusive as numpy.linspace, the count an
+  integer >= 2 (count_range) -- never a step.
 """
 from __future__ import annotations
 
-__all__ = ["MOTIONS", "OUTPUTS", "ROM_METHODS", "ROM_ALIASES", "ROM_NAMES", "rom_method", "FAR_FIELDS", "EIGEN_FAR_FIELD", "far_field_name"]
+import math
+
+__all__ = ["MOTIONS", "OUTPUTS", "ROM_METHODS", "ROM_ALIASES", "ROM_NAMES", "rom_method", "FAR_FIELDS", "EIGEN_FAR_FIELD",
+           "far_field_name", "count_range", "DEFAULT_STATES", "MIN_STATES", "check_states", "SECTION_PRESETS"]
 
 MOTIONS = ("plunge", "pitch")
 OUTPUTS = ("cl", "cm")
@@ -53,3 +61,70 @@ def far_field_name(name: str) -> str:
     if key not in FAR_FIELDS:
         raise ValueError(f"unknown far field {name!r}: choose {' or '.join(FAR_FIELDS)}")
     return key
+
+
+# 121, not the paper's 37-73: about the fixed shift 0.5 + 0.5j the flutter point of NACA 64A010 (alpha 1, Isogai A,
+# M 0.75 and 0.8) is within 0.035% of V-g of the direct response with 121 states, 0.14-0.64% with 73 and 2.1-3.5%
+# with 37 (benchmarks/flutter.py agreement); the shift tuned to the flutter point (core.flutter_case) brings 37 states
+# within 0.01%, but a fixed-shift model must cover the lightly damped far-field modes of transonic Mach numbers.
+DEFAULT_STATES = 121
+#: The smallest block Arnoldi-Ritz model: its first block, the starting vectors b0, b1, b2 of each motion (equations
+#: (14)-(16)); a smaller one does not even hold the quasi-steady response of both motions.
+MIN_STATES = 3 * len(MOTIONS)
+
+
+def check_states(states) -> int:
+    """The number of states of a block Arnoldi-Ritz model as an int; ValueError below MIN_STATES (the one message
+    of that minimum, wherever a model size is given)."""
+    k = int(states)
+    if k < MIN_STATES:
+        raise ValueError(f"an Arnoldi-Ritz model needs at least {MIN_STATES} states (one block: b0, b1, b2 of plunge "
+                         f"and pitch), got {k}")
+    return k
+
+#: The names of core.typical_section.PRESETS, the default first (here, without numpy, for the command line's help).
+SECTION_PRESETS = ("isogai-a", "theodorsen-check")
+
+
+def count_range(spec: str, most: int, noun: str = "values") -> tuple[float, float, int]:
+    """(start, stop, count) of ``start:stop:count`` (the values numpy.linspace(start, stop, count), stop included),
+    the one reading of a:b:c of every option that takes a range (--mach, --omega). ValueError unless start and stop
+    are finite, different numbers and count an integer 2..most; a third field that is not an integer (the step of an
+    older --mach, e.g. 0.5:0.85:0.025) is refused, naming the count that step would have meant."""
+    parts = spec.split(":")
+    if len(parts) != 3:
+        raise ValueError(f"expected start:stop:count, got {spec!r}")
+    try:
+        start, stop = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise ValueError(f"start and stop of start:stop:count must be numbers, got {spec!r}") from None
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise ValueError(f"start and stop of start:stop:count must be finite numbers, got {spec!r}")
+    third = parts[2].strip()
+    try:
+        count = int(third)
+    except ValueError:
+        raise ValueError(f"the third field of start:stop:count is the number of {noun}, an integer >= 2, got "
+                         f"{third!r}{_step_hint(parts, start, stop, third, most)}") from None
+    if count < 2:
+        raise ValueError(f"the count of start:stop:count must be at least 2, got {count} (give a single value alone, "
+                         f"e.g. {parts[0].strip()})")
+    if count > most:
+        raise ValueError(f"at most {most} {noun}, got {count}")
+    if start == stop:
+        raise ValueError(f"start and stop of start:stop:count must differ, got {spec!r}")
+    return start, stop, count
+
+
+def _step_hint(parts, start: float, stop: float, third: str, most: int) -> str:
+    """'; for steps of H write a:b:N' when the third field reads as a step that divides stop - start, else ''."""
+    try:
+        step = float(third)
+    except ValueError:
+        return ""
+    if not (math.isfinite(step) and step > 0) or start == stop:
+        return ""
+    n = abs(stop - start) / step + 1
+    if abs(n - round(n)) > 1e-6 or not 2 <= round(n) <= most:
+        return ""
+    return f" (for steps of {third} write {parts[0].strip()}:{parts[1].strip()}:{round(n)})"

@@ -152,6 +152,100 @@ def test_module_help():
     assert p.returncode == 0 and "--airfoil" in p.stdout and "--max-iter" in p.stdout
 
 
+def test_version():
+    """--version prints 'eigenfoil VERSION' on stdout (looked up only then: explorer/cli/common.py VersionAction)."""
+    from eigenfoil.explorer.cli.common import version
+
+    p = run("--version")
+    assert p.returncode == 0 and p.stdout == f"eigenfoil {version()}\n" and p.stderr == ""
+
+
+def test_section_presets_of_the_help_are_the_core_presets():
+    """The help names the presets from core.conventions (no numpy at start-up): the same as core.typical_section's."""
+    from eigenfoil.core.conventions import SECTION_PRESETS
+    from eigenfoil.core.typical_section import PRESETS
+
+    assert tuple(PRESETS) == SECTION_PRESETS
+    p = run("flutter", "--help")
+    assert p.returncode == 0 and all(name in p.stdout for name in PRESETS)
+
+
+def _parsers():
+    """(command words, parser) of the top level and of every subcommand, nested ones (record boundary) included."""
+    import argparse
+
+    from eigenfoil.explorer.cli import build_parser
+
+    out, todo = [], [((), build_parser())]
+    while todo:
+        words, parser = todo.pop(0)
+        out.append((words, parser))
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                todo += [(words + (name,), sub) for name, sub in action.choices.items()]
+    return out
+
+
+@pytest.mark.parametrize("words, parser", [pytest.param(w, p, id=" ".join(w) or "eigenfoil") for w, p in _parsers()])
+def test_help_names_only_options_of_its_command(words, parser):
+    """Every --option in a command's --help is one that command takes (record's once named flutter's --method)."""
+    import re
+
+    text = parser.format_help()
+    takes = {s for action in parser._actions for s in action.option_strings}
+    named = set(re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", text))
+    assert named and not named - takes, f"'{' '.join(('eigenfoil',) + words)} --help' names {sorted(named - takes)}"
+
+
+def test_damping_is_an_option_of_flutter_only():
+    """Structural damping needs --method vg, which only flutter has: boundary and record do not take it."""
+    for command in (["boundary"], ["record"], ["record", "boundary"]):
+        p = run(*command, "--airfoil", "naca0012", "--alpha", "0", "--mach", "0.5", "--damping-h=0.01", "-o",
+                "x.out")
+        assert "unrecognized arguments: --damping-h=0.01" in assert_one_line_error(p, 2)
+
+
+STATES_CASE = ["--airfoil", "naca0012", "--mach", "0.5", "--alpha", "0", "--grid", "33x13"]
+
+
+@pytest.mark.parametrize("argv", [
+    ["flutter", *STATES_CASE],
+    ["response", *STATES_CASE, "--motion", "pitch", "--omega", "0:1:3", "--method", "arnoldi"],
+    ["boundary", *STATES_CASE, "-o", "never.csv"],
+    ["record", *STATES_CASE, "-o", "never.rrd"],
+    ["record", "boundary", *STATES_CASE, "-o", "never.rrd"],
+    ["explore", *STATES_CASE],
+], ids=lambda argv: " ".join(argv[:2]) if argv[1] == "boundary" else argv[0])
+def test_one_minimum_of_states_everywhere(argv, capsys):
+    """One minimum of the Arnoldi-Ritz model size (core.conventions.MIN_STATES = 6, its first block) and one message,
+    on every command with --states, in the API (airfoil_rom, flutter_case) and in the explorer's RomSpec."""
+    from eigenfoil.core.conventions import MIN_STATES
+    from eigenfoil.explorer.cli import main
+    from eigenfoil.explorer.cli.common import states_option
+
+    words = ("an Arnoldi-Ritz model needs at least 6 states (one block: b0, b1, b2 of plunge and pitch), got 5")
+    assert MIN_STATES == 6 and states_option(6) == 6
+    assert main([*argv, "--states", "5"]) == 2
+    out = capsys.readouterr()
+    assert out.out == "" and out.err == f"eigenfoil: error: argument --states: {words}\n"
+    assert not Path("never.csv").exists() and not Path("never.rrd").exists()
+    assert main([argv[0], "--help"]) == 0 and f"{MIN_STATES}.." in " ".join(capsys.readouterr().out.split())
+
+
+def test_one_minimum_of_states_in_the_api():
+    from eigenfoil.core import airfoil_rom
+    from eigenfoil.core.flutter_case import run_case
+    from eigenfoil.explorer.analysis import PREFETCH_STATES, RomSpec
+    from eigenfoil.explorer.cli.explore import MAX_EXPLORER_STATES
+
+    words = r"an Arnoldi-Ritz model needs at least 6 states \(one block: b0, b1, b2 of plunge and pitch\), got 5"
+    for check in (lambda: airfoil_rom.check_states(5), lambda: RomSpec(states=5),
+                  lambda: run_case("naca0012", 0.5, 0.0, grid=(33, 13), states=5)):  # refused before any work
+        with pytest.raises(ValueError, match=words):
+            check()
+    assert RomSpec(states=6).states == 6 and MAX_EXPLORER_STATES == PREFETCH_STATES
+
+
 def test_console_script_if_installed():
     exe = Path(sys.executable).with_name("eigenfoil")
     if not exe.exists():
@@ -260,8 +354,9 @@ def test_no_convergence_exit_3(json_flag):
     # documented cap on Newton steps per continuation stage.
     line = assert_one_line_error(run(*steady("--max-iter", "1", *json_flag)), 3)
     assert "did not converge" in line and "residual" in line and "after 1 Newton step;" in line
-    residual = float(line.split("residual ")[1].split()[0])
+    residual = float(line.split("scaled residual ")[1].split(",")[0])
     assert 1e-10 < residual < 1.0
+    assert f"scaled residual {residual:.3g}, target 1e-10, after" in line  # the target as well as the residual
     assert "--max-iter" in line and "--mach" in line  # what to try
     assert "--grid" not in line  # a coarser grid only when one of the grid sequence converged (below)
 
@@ -274,3 +369,23 @@ def test_no_convergence_hint_names_the_coarser_grid_that_converged():
     assert convergence_hint(exc).startswith("try --grid 257x101 (the grid of every other node converged), ")
     assert convergence_hint(ConvergenceError("...", 1e-3, [1e-3])) == (
         "try a lower --mach, a smaller --alpha or a larger --max-iter")
+
+
+def test_no_convergence_message_states_residual_and_target():
+    """The residual just above its target (once 'scaled residual 3.850e-10' alone): both are named; a solve that met
+    its target on an unphysical state keeps the solver's reason instead of a contradictory 'did not converge'."""
+    from types import SimpleNamespace
+
+    from eigenfoil.core.steady import ConvergenceError
+    from eigenfoil.explorer.cli.common import no_convergence
+
+    case = SimpleNamespace(describe=lambda: "NACA 0012 at M = 0.8, alpha = 0 deg on 65x25")
+    msg = str(no_convergence(case, ConvergenceError("...", 3.85e-10, [1e-3, 3.85e-10], tolerance=1e-10)))
+    assert msg == ("Newton's method did not converge for NACA 0012 at M = 0.8, alpha = 0 deg on 65x25: last scaled "
+                   "residual 3.85e-10, target 1e-10, after 2 Newton steps; try a lower --mach, a smaller --alpha or "
+                   "a larger --max-iter")
+    assert ", target" not in str(no_convergence(case, ConvergenceError("...", 1e-3, [1e-3])))  # target unknown
+    unphysical = ConvergenceError("the steady solution for M = 0.8 is unphysical (local Mach number 2.10)", 1e-11,
+                                  [1e-11], tolerance=1e-10)
+    msg = str(no_convergence(case, unphysical))
+    assert "did not converge" not in msg and "unphysical (local Mach number 2.10)" in msg

@@ -9,6 +9,11 @@ Conventions (docs/conventions.md): lengths in chords, angles of attack in degree
 (normal to the free stream), c_m positive nose-up about the quarter chord (``response``: about the pitch axis).
 Unsteady coefficients are complex amplitudes per unit motion (plunge h/c positive down, pitch per radian nose-up) with
 time factor exp(+j omega t).
+
+This module, and every command module at module level, imports nothing but the standard library and
+eigenfoil.core.conventions: ``eigenfoil --version`` and ``eigenfoil COMMAND --help`` build the whole parser without
+numpy, scipy or the numerical core (benchmarks/cli_start.py). The functions that check input or run a command import
+what they use where they use it (tests/test_architecture.py allows this in explorer/cli/ only).
 """
 from __future__ import annotations
 
@@ -18,28 +23,25 @@ import math
 import os
 import re
 import signal
+import sys
 import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
-from importlib.metadata import PackageNotFoundError
-from importlib.metadata import version as distribution_version
-from typing import Callable, TextIO
+from typing import TYPE_CHECKING, Callable, TextIO
 
-import numpy as np
-from eigenfoil.core.airfoil_rom import DEFAULT_STATES, ROMWarning
-from eigenfoil.core.airfoil_rom import parse_region as make_region
-from eigenfoil.core.conventions import EIGEN_FAR_FIELD, FAR_FIELDS
-from eigenfoil.core.full_potential import check_condition
-from eigenfoil.core.geometry import AirfoilError, load_airfoil
-from eigenfoil.core.grid import GridError, make_ogrid, parse_grid
-from eigenfoil.core.steady import ConvergenceError, SteadyFlow, solve_steady
-from eigenfoil.core.typical_section import PRESETS
-from eigenfoil.core.unsteady import (
-    LinearOperators,
-    Motion,
-    check_frequencies,
-    linearise,
+from eigenfoil.core.conventions import (
+    DEFAULT_STATES,
+    EIGEN_FAR_FIELD,
+    FAR_FIELDS,
+    MIN_STATES,
+    SECTION_PRESETS,
+    check_states,
+    count_range,
 )
+
+if TYPE_CHECKING:  # annotations only: the command line starts without the numerical core
+    from eigenfoil.core.steady import ConvergenceError, SteadyFlow
+    from eigenfoil.core.unsteady import LinearOperators
 
 PROG = "eigenfoil"
 
@@ -83,10 +85,12 @@ STRUCTURE_OPTIONS = (("a", "a", "elastic axis, semichords aft of mid-chord (x_ea
                      ("x_alpha", "x-alpha", "centre of gravity aft of the elastic axis, semichords"),
                      ("r_alpha2", "r-alpha2", "squared radius of gyration about the elastic axis, semichords^2 (> 0)"),
                      ("mu", "mu", "mass ratio m / (pi rho b^2) (> 0)"),
-                     ("omega_ratio", "omega-ratio", "omega_h / omega_alpha (> 0)"),
-                     ("damping_h", "damping-h", "hysteretic structural damping g_h of plunge (>= 0; --method vg only)"),
-                     ("damping_alpha", "damping-alpha", "hysteretic structural damping g_alpha of pitch (>= 0; "
-                      "--method vg only)"))
+                     ("omega_ratio", "omega-ratio", "omega_h / omega_alpha (> 0)"))
+#: The structural damping of the section: only ``flutter`` takes it (with --method vg: hysteretic damping is defined
+#: for harmonic motion only, not for the root locus that ``boundary`` and ``record`` compute).
+DAMPING_OPTIONS = (("damping_h", "damping-h", "hysteretic structural damping g_h of plunge (>= 0; --method vg only)"),
+                   ("damping_alpha", "damping-alpha", "hysteretic structural damping g_alpha of pitch (>= 0; "
+                    "--method vg only)"))
 
 
 class Parser(argparse.ArgumentParser):
@@ -99,10 +103,28 @@ class Parser(argparse.ArgumentParser):
 
 def version() -> str:
     """The installed distribution's version ('unknown (not installed)' when run from a source tree)."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as distribution_version
+
     try:
         return distribution_version("eigenfoil")
     except PackageNotFoundError:
         return "unknown (not installed)"
+
+
+class VersionAction(argparse.Action):
+    """``--version``: print '<prog> <version>' and exit, looking the version up only then (importlib.metadata is
+    slow to import; argparse's own version action needs the text when the parser is built)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="show the program's version number and exit"):
+        super().__init__(option_strings=option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        """Print the version line on stdout and exit 0 (as argparse's version action)."""
+        sys.stdout.write(f"{parser.prog} {version()}\n")
+        sys.stdout.flush()
+        parser.exit()
 
 
 def add_case_arguments(p: argparse.ArgumentParser) -> None:
@@ -176,6 +198,10 @@ def flow_case(args: argparse.Namespace) -> FlowCase:
         raise InputError(f"argument --radius: at most {MAX_RADIUS:g} chords, got {radius:g}")
     if args.max_iter is not None and args.max_iter < 1:
         raise InputError(f"argument --max-iter: must be a positive integer, got {args.max_iter}")
+    from eigenfoil.core.full_potential import check_condition
+    from eigenfoil.core.geometry import AirfoilError
+    from eigenfoil.core.grid import GridError, make_ogrid, parse_grid
+
     try:
         check_condition(mach, alpha)  # the solver's own checks of M and alpha, before any work is done
         ni, nj = parse_grid(args.grid)
@@ -191,6 +217,8 @@ def check_motion(args: argparse.Namespace) -> tuple[str, float]:
     axis = finite("--axis", args.axis)
     if abs(axis) > MAX_AXIS:
         raise InputError(f"argument --axis: at most {MAX_AXIS:g} chords from the leading edge, got {axis:g}")
+    from eigenfoil.core.unsteady import Motion
+
     try:
         mo = Motion(args.motion, axis)
     except ValueError as exc:
@@ -199,37 +227,37 @@ def check_motion(args: argparse.Namespace) -> tuple[str, float]:
 
 
 def parse_omega(spec: str):
-    """Reduced frequencies from ``start:stop:count`` (inclusive, as numpy.linspace: count 1 gives start) or a comma
-    list ``w1,w2,...``; InputError unless a well-formed spec of 1..MAX_FREQUENCIES finite values >= 0."""
+    """Reduced frequencies from ``start:stop:count`` (inclusive, as numpy.linspace, count an integer >= 2:
+    core.conventions.count_range, the reading of --mach too) or a comma list ``w1,w2,...``; InputError unless a
+    well-formed spec of 1..MAX_FREQUENCIES finite values >= 0."""
+    import numpy as np
+    from eigenfoil.core.unsteady import check_frequencies
 
-    malformed = InputError(f"argument --omega: expected start:stop:count (e.g. 0:2:41) or a comma list of "
-                           f"numbers (e.g. 0.1,0.5,1), got {spec!r}")
     parts = spec.split(":")
     try:
         if len(parts) == 3:
-            start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
-        elif len(parts) == 1:
-            values = [float(v) for v in spec.split(",")]
-            count = len(values)
-        else:
-            raise malformed
-    except ValueError:
-        raise malformed from None
-    if count < 1:
-        raise InputError(f"argument --omega: the count of start:stop:count must be at least 1, got {count}")
-    if count > MAX_FREQUENCIES:
-        raise InputError(f"argument --omega: at most {MAX_FREQUENCIES} frequencies, got {count}")
-    try:
-        if len(parts) == 3:
-            check_frequencies([start, stop])  # both ends, also where count = 1 drops stop
-            values = np.linspace(start, stop, count)
-        return check_frequencies(values)
+            start, stop, count = count_range(spec, MAX_FREQUENCIES, "frequencies")
+            check_frequencies([start, stop])
+            return check_frequencies(np.linspace(start, stop, count))
+        if len(parts) == 1:
+            try:
+                values = [float(v) for v in spec.split(",")]
+            except ValueError:
+                values = None
+            if values is not None:
+                if len(values) > MAX_FREQUENCIES:
+                    raise ValueError(f"at most {MAX_FREQUENCIES} frequencies, got {len(values)}")
+                return check_frequencies(values)
     except ValueError as exc:
         raise InputError(f"argument --omega: {one_line(exc)}") from None
+    raise InputError(f"argument --omega: expected start:stop:count (e.g. 0:2:41) or a comma list of numbers (e.g. "
+                     f"0.1,0.5,1), got {spec!r}")
 
 
 def plain(value):
     """Recursively turn numpy scalars/arrays and tuples into JSON-ready Python objects; non-finite floats -> None."""
+    import numpy as np
+
     if isinstance(value, dict):
         return {str(k): plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
@@ -274,6 +302,16 @@ class Progress:
         self.show(f"Newton step {step.iteration:3d}  M = {step.mach:.4f}  residual {step.residual:.2e}  "
                   f"step length {step.step_length:.3g}  supersonic elements {step.supersonic_elements}")
 
+    def stage(self, stage: str, fraction: float) -> None:
+        """A ``progress(stage, fraction)`` callback (core.flutter_case.run_case): the stage and a bar of its part
+        done."""
+        self.show(f"{stage:<10} {'#' * round(20 * fraction):<20} {100 * fraction:3.0f}%")
+
+    def krylov(self, p) -> None:
+        """An eigenmodes callback (core.eigenmodes): the Krylov round, its stage and the work so far."""
+        self.show(f"Krylov round {p.round}: {p.stage}, {p.requested} requested, {p.matvecs} operator applications, "
+                  f"{p.seconds:.1f} s")
+
     def frequencies(self, omega):
         """A progress(k, n) callback for a frequency sweep over ``omega``: called after frequency k of n."""
 
@@ -295,7 +333,7 @@ class Progress:
 @contextmanager
 def progress_line(args: argparse.Namespace, stderr: TextIO):
     """A Progress on stderr if it is a terminal (and the output is not --json), else None; cleared on exit."""
-    progress = Progress(stderr) if not args.json and isatty(stderr) else None
+    progress = Progress(stderr) if not getattr(args, "json", False) and isatty(stderr) else None
     try:
         yield progress
     finally:  # leave the terminal line clean, whatever happened
@@ -311,6 +349,8 @@ def complex_pair(pair) -> complex:
 
 def solve(case: FlowCase, progress) -> SteadyFlow:
     """solve_steady for the case; NoConvergence (the one-line message of exit 3) if Newton's method fails."""
+    from eigenfoil.core.steady import ConvergenceError, solve_steady
+
     options = {} if case.max_iter is None else {"max_iter": case.max_iter}
     try:
         return solve_steady(case.grid, case.mach, case.alpha, callback=progress, **options)
@@ -321,6 +361,8 @@ def solve(case: FlowCase, progress) -> SteadyFlow:
 def solve_and_linearise(case: FlowCase, axis: float, progress) -> tuple[SteadyFlow, LinearOperators]:
     """The steady flow of ``case`` (NoConvergence if Newton's method fails) and the full-order model linearised about
     it, pitching about ``axis`` (chords from the leading edge), with the progress line kept up to date."""
+    from eigenfoil.core.unsteady import linearise
+
     flow = solve(case, progress)
     if progress:
         progress.show(f"linearising about the steady flow ({flow.n_unknowns} steady unknowns), pitch axis x/c = "
@@ -338,10 +380,16 @@ def emit(args: argparse.Namespace, stdout: TextIO, result: dict, text: Callable[
 
 
 def no_convergence(case: FlowCase, exc: ConvergenceError) -> NoConvergence:
-    """The one-line error (exit 3) of a steady solve of ``case`` that did not converge."""
+    """The one-line error (exit 3) of a steady solve of ``case`` that did not converge: the last scaled residual and
+    its target, the Newton steps and what to try. A solve that reached its target on an unphysical state (a
+    ConvergenceError too) keeps the solver's own message, which says why."""
+    tol = getattr(exc, "tolerance", None)
+    if tol is not None and exc.residual <= tol:
+        return NoConvergence(f"no physical steady flow for {case.describe()}: {one_line(exc)}")
     steps = len(exc.history)
+    target = "" if tol is None else f", target {tol:g}"
     return NoConvergence(
-        f"Newton's method did not converge for {case.describe()}: last scaled residual {exc.residual:.3e} "
+        f"Newton's method did not converge for {case.describe()}: last scaled residual {exc.residual:.3g}{target}, "
         f"after {steps} Newton step{'' if steps == 1 else 's'}; {convergence_hint(exc)}")
 
 
@@ -355,6 +403,8 @@ def convergence_hint(exc: ConvergenceError) -> str:
 
 def airfoil(spec: str):
     """The airfoil of --airfoil (core.geometry.load_airfoil: a name or a coordinate file)."""
+    from eigenfoil.core.geometry import load_airfoil
+
     return load_airfoil(spec)
 
 
@@ -402,6 +452,8 @@ def parse_shift(text: str | None) -> complex | None:
 
 def parse_region(args: argparse.Namespace):
     """The region of --circle, --box or --count (None if none given); InputError if malformed or empty."""
+    from eigenfoil.core.airfoil_rom import parse_region as make_region
+
     for kind, n in (("circle", 3), ("box", 4), ("count", 1)):
         text = getattr(args, kind, None)
         if text is None:
@@ -444,6 +496,8 @@ def add_shift_argument(p: argparse.ArgumentParser, default: str) -> None:
 @contextmanager
 def warnings_to(stderr):
     """ROMWarnings (Krylov, validity) as one ``eigenfoil: warning: ...`` line each on stderr (others untouched)."""
+    from eigenfoil.core.airfoil_rom import ROMWarning
+
     caught = []
     try:
         with warnings.catch_warnings(record=True) as recorded:
@@ -461,11 +515,13 @@ def warnings_to(stderr):
                 warnings.showwarning(w.message, w.category, w.filename, w.lineno)
 
 
-def add_structure_arguments(p) -> None:
-    """--structure PRESET and one option per parameter of the typical section (STRUCTURE_OPTIONS)."""
+def add_structure_arguments(p, damping: bool = False) -> None:
+    """--structure PRESET and one option per parameter of the typical section (STRUCTURE_OPTIONS; with ``damping``,
+    for a command with --method vg, DAMPING_OPTIONS too)."""
     p.add_argument("--structure", default="isogai-a", metavar="PRESET",
-                   help=f"typical-section preset: {', '.join(PRESETS)} (default isogai-a, the paper's case A)")
-    for attr, opt, text in STRUCTURE_OPTIONS:
+                   help=f"typical-section preset: {', '.join(SECTION_PRESETS)} (default isogai-a, the paper's case "
+                   "A)")
+    for attr, opt, text in STRUCTURE_OPTIONS + (DAMPING_OPTIONS if damping else ()):
         p.add_argument(f"--{opt}", dest=f"s_{attr}", type=float, default=None, metavar="V",
                        help=f"{text}; overrides the preset")
 
@@ -473,7 +529,7 @@ def add_structure_arguments(p) -> None:
 def add_rom_arguments(p) -> None:
     """--states, --shift RE,IM|auto and --u-max of the flutter model (the Arnoldi-Ritz root locus)."""
     p.add_argument("--states", type=int, default=None, metavar="K",
-                   help=f"Arnoldi-Ritz model size (default {DEFAULT_STATES})")
+                   help=f"Arnoldi-Ritz model size, {MIN_STATES}..{MAX_STATES} (default {DEFAULT_STATES})")
     p.add_argument("--shift", default=None, metavar="RE,IM|auto",
                    help="complex shift of the Arnoldi-Ritz model (default auto: tuned to the flutter frequency, "
                         "0.1 + j omega_f, starting from 0.5,0.5; '--shift=-0.2,1' if RE < 0)")
@@ -483,19 +539,21 @@ def add_rom_arguments(p) -> None:
 
 def typical_section(args):
     """The TypicalSection of --structure with the overrides of its parameter options; InputError if invalid."""
+    from eigenfoil.core.typical_section import PRESETS
+
     if args.structure not in PRESETS:
         raise InputError(f"argument --structure: unknown preset {args.structure!r} (choose from "
                              f"{', '.join(PRESETS)})")
     over = {}
-    for attr, opt, _ in STRUCTURE_OPTIONS:
-        v = getattr(args, f"s_{attr}")
+    for attr, opt, _ in STRUCTURE_OPTIONS + DAMPING_OPTIONS:
+        v = getattr(args, f"s_{attr}", None)  # (no damping options on every command)
         if v is not None:
             over[attr] = finite(f"--{opt}", v)
     try:
         return replace(PRESETS[args.structure], **over)
     except ValueError as exc:
         msg = str(exc).replace("TypicalSection: ", "")
-        for attr, opt, _ in STRUCTURE_OPTIONS[1:]:  # ('a' is only ever reported as non-finite, checked above)
+        for attr, opt, _ in (STRUCTURE_OPTIONS + DAMPING_OPTIONS)[1:]:  # ('a' is only ever reported as non-finite)
             msg = re.sub(rf"\b{attr}\b", f"--{opt}", msg)
         raise InputError(f"structure: {msg}") from None
 
@@ -505,9 +563,7 @@ def rom_options(args, section):
     if getattr(args, "method", "rom") == "rom" and (section.damping_h or section.damping_alpha):
         raise InputError("structural damping (--damping-h, --damping-alpha) needs --method vg: hysteretic "
                              "damping is defined for harmonic motion only, not for the root locus")
-    states = DEFAULT_STATES if args.states is None else args.states
-    if not 6 <= states <= MAX_STATES:
-        raise InputError(f"argument --states: must be between 6 and {MAX_STATES}, got {states}")
+    states = states_option(DEFAULT_STATES if args.states is None else args.states)
     shift = "auto" if args.shift in (None, "auto") else parse_shift(args.shift)
     u_max = args.u_max
     if u_max is not None:
@@ -516,6 +572,18 @@ def rom_options(args, section):
             raise InputError(f"argument --u-max: must lie in 0.5 < U <= 10000 (the search starts at u_bar = "
                                  f"0.5), got {u_max:g}")
     return states, shift, u_max
+
+
+def states_option(states: int) -> int:
+    """A checked --states: MIN_STATES (core.conventions.check_states, with its message) to MAX_STATES; InputError
+    otherwise."""
+    try:
+        check_states(states)
+    except ValueError as exc:
+        raise InputError(f"argument --states: {one_line(exc)}") from None
+    if states > MAX_STATES:
+        raise InputError(f"argument --states: at most {MAX_STATES}, got {states}")
+    return states
 
 
 def structure_json(s) -> dict:

@@ -20,8 +20,6 @@ import argparse
 import math
 
 from eigenfoil.core.conventions import EIGEN_FAR_FIELD
-from eigenfoil.core import airfoil_rom
-from eigenfoil.core.eigenmodes import Box, Circle, blas_threads
 
 from .common import (
     add_case_arguments,
@@ -63,6 +61,7 @@ def add_parser(sub) -> None:
 
 
 def _region_json(region) -> dict:
+    from eigenfoil.core.eigenmodes import Box, Circle
 
     if isinstance(region, Circle):
         c = complex(region.center)
@@ -97,20 +96,17 @@ def format_eigen(r: dict) -> str:
 
 def cmd_eigen(args: argparse.Namespace, stdout, stderr) -> int:
     """Run ``eigenfoil eigen``: the eigenvalues in the region, as text or JSON on stdout; returns the exit code."""
+    from eigenfoil.core import airfoil_rom
+    from eigenfoil.core.eigenmodes import blas_threads
+
     shift = parse_shift(args.shift)
     region = parse_region(args)
     case = flow_case(args)
 
     with progress_line(args, stderr) as progress, blas_threads(1):
         flow, ops = solve_and_linearise(case, 0.25, progress)
-
-        def krylov(p):
-            if progress:
-                progress.show(f"Krylov round {p.round}: {p.stage}, {p.requested} requested, {p.matvecs} operator "
-                              f"applications, {p.seconds:.1f} s")
-
         with warnings_to(stderr):
-            spec = airfoil_rom.spectrum(ops, region, shift, callback=krylov)
+            spec = airfoil_rom.spectrum(ops, region, shift, callback=progress.krylov if progress else None)
     lam = spec.eigenvalues
     result = plain({
         "airfoil": case.foil.name, "mach": flow.mach, "alpha": flow.alpha_deg, "grid": list(flow.grid.shape),

@@ -5,7 +5,7 @@
         [--check K] [--save-model FILE.npz] [--grid 129x51] [--radius 10] [--max-iter N] [--json]
 
 The steady flow is linearised (core.unsteady.linearise) and equation (7) solved at each reduced frequency
-omega_bar = omega c / V >= 0 (SPEC ``start:stop:count``, inclusive like numpy.linspace, or a comma list): directly,
+omega_bar = omega c / V >= 0 (SPEC ``start:stop:count``, inclusive like numpy.linspace, count >= 2, or a comma list): directly,
 one sparse LU per frequency (``direct``), or through a reduced-order model (core.airfoil_rom): ``eigen`` (eigenmodes
 in a region, default the circle 0,0.5,0.8 of the paper's ROM1, plus Nc = 5 static corrections) or ``arnoldi`` (block
 Arnoldi-Ritz, default s = 0.5+0.5j, K = 121). The JSON of a model adds build_seconds, states and shift; ``--check K``
@@ -21,12 +21,7 @@ import math
 from pathlib import Path
 from typing import TextIO
 
-from eigenfoil.core import airfoil_rom
-from eigenfoil.core.conventions import EIGEN_FAR_FIELD, FAR_FIELDS, ROM_ALIASES, rom_method
-from eigenfoil.core.eigenmodes import blas_threads
-from eigenfoil.core.files import atomic_write
-from eigenfoil.core.reductors import model_bytes
-from eigenfoil.core.unsteady import frequency_response
+from eigenfoil.core.conventions import DEFAULT_STATES, EIGEN_FAR_FIELD, FAR_FIELDS, MIN_STATES, ROM_ALIASES, rom_method
 
 from .common import (
     MAX_CORRECTIONS,
@@ -48,6 +43,7 @@ from .common import (
     plain,
     progress_line,
     solve_and_linearise,
+    states_option,
     version,
     warnings_to,
 )
@@ -73,8 +69,8 @@ def add_parser(sub) -> None:
     rs.add_argument("--axis", type=float, default=0.25, metavar="X",
                     help="pitch axis and moment reference, chords from the leading edge (default 0.25)")
     rs.add_argument("--omega", required=True, metavar="SPEC",
-                    help="reduced frequencies omega c / V >= 0: start:stop:count (inclusive, e.g. 0:2:41) or a "
-                    "comma list (e.g. 0.1,0.5,1)")
+                    help="reduced frequencies omega c / V >= 0: start:stop:count (inclusive, the count an "
+                    "integer >= 2, e.g. 0:2:41) or a comma list (e.g. 0.1,0.5,1)")
     rs.add_argument("--json", action="store_true",
                     help="print one JSON object (the response, its timings and the case) on stdout")
     add_response_options(rs, RESPONSE_METHODS)
@@ -97,7 +93,8 @@ def add_response_options(rs: argparse.ArgumentParser, methods) -> None:
                     help="direct (one sparse LU per frequency, the default), eigen (eigenmodes in a region plus "
                     "static corrections) or arnoldi (block Arnoldi-Ritz)")
     add_shift_argument(rs, "eigen: the region's centre; arnoldi: 0.5,0.5")
-    rs.add_argument("--states", type=int, metavar="K", help="arnoldi: number of states, >= 1 (default 121)")
+    rs.add_argument("--states", type=int, metavar="K",
+                    help=f"arnoldi: number of states, {MIN_STATES}..{MAX_STATES} (default {DEFAULT_STATES})")
     rs.add_argument("--corrections", type=int, metavar="NC",
                     help=f"eigen: number of static corrections, 0..{MAX_CORRECTIONS} (default 5)")
     add_region_arguments(rs, required=False, with_count=False)
@@ -111,6 +108,7 @@ def add_response_options(rs: argparse.ArgumentParser, methods) -> None:
 
 def response_options(args: argparse.Namespace) -> dict:
     """The checked options of ``--method`` for core.airfoil_rom.build ({} for direct); InputError before any work."""
+    from eigenfoil.core import airfoil_rom
 
     err = InputError
     method = args.method
@@ -125,9 +123,7 @@ def response_options(args: argparse.Namespace) -> dict:
     save = None if getattr(args, "save_model", None) is None else _model_path(args.save_model)
     shift = parse_shift(args.shift)
     if method == "arnoldi":
-        states = airfoil_rom.DEFAULT_STATES if args.states is None else args.states
-        if not 1 <= states <= MAX_STATES:
-            raise err(f"argument --states: must be between 1 and {MAX_STATES}, got {states}")
+        states = states_option(DEFAULT_STATES if args.states is None else args.states)
         return {"states": states, "shift": airfoil_rom.DEFAULT_SHIFT if shift is None else shift, "check": check,
                 "save_model": save}
     nc = airfoil_rom.DEFAULT_CORRECTIONS if args.corrections is None else args.corrections
@@ -160,6 +156,8 @@ MODEL_CONVENTIONS = (
 def save_model(path, response, result: dict, version: str):
     """Write the model behind ``response`` (a RomResponse) with the case of ``result`` (the response's JSON) to
     ``path`` atomically (core.reductors.model_bytes)."""
+    from eigenfoil.core.files import atomic_write
+    from eigenfoil.core.reductors import model_bytes
 
     meta = {key: result[key] for key in ("airfoil", "mach", "alpha", "axis", "grid", "radius", "n_unknowns",
                                          "method", "states", "shift", "build_seconds")}
@@ -172,7 +170,7 @@ def rom_response(ops, omega, motion: str, progress, method: str, check: int | No
     """RESPONSE_METHODS entry: build the model of ``method`` (core.airfoil_rom.build) and evaluate it at omega; with
     ``check`` (a number of frequencies), compare it with direct solutions at that many of them (the response's
     ``check``)."""
-
+    from eigenfoil.core import airfoil_rom
 
     rom = airfoil_rom.build(ops, method, **options)  # ROMWarnings: the caller shows them (warnings_to)
     r = rom.response(omega, motions=(motion,))[motion]
@@ -185,6 +183,7 @@ def rom_response(ops, omega, motion: str, progress, method: str, check: int | No
 
 def _direct_response(ops, omega, motion: str, progress):
     """One sparse LU of (7) per frequency (core.unsteady.frequency_response)."""
+    from eigenfoil.core.unsteady import frequency_response
 
     return frequency_response(ops, omega, motions=(motion,), progress=progress)[motion]
 
@@ -199,6 +198,8 @@ RESPONSE_METHODS = {"direct": _direct_response,
 
 def cmd_response(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     """Run ``eigenfoil response``; returns the exit code."""
+    from eigenfoil.core.eigenmodes import blas_threads
+
     if args.method != "direct":
         args.method = rom_method(args.method)  # an alias (eigenmode) as its one spelling
     if args.far_field is None:
