@@ -98,8 +98,16 @@ def rel_err(Y, Yref):
 # ----------------------------------------------------------------------------------------------- eigenvalues
 
 
-@pytest.mark.parametrize("region, shift", [(ROM1, None), (ROM2_BOX, ROM2_SHIFT), (box(-0.6, 0.0, -0.3, 0.3), None)],
-                         ids=["rom1-circle", "rom2-box", "box-on-real-axis"])
+#: The region of the layer's check: part of ROM2's box, above the tight clusters of the layer's poles on the
+#: real axis (32-fold on this grid, near -0.1, -0.35 and -2.35), where a Krylov search for every eigenvalue of a
+#: region takes minutes; its eigenvalues are those of the whole coupled system, the auxiliary unknowns included.
+LAYER_BOX = box(-0.6, 0.05, 0.25, 1.25)
+
+
+@pytest.mark.parametrize("dense_case, region, shift", [
+    ("local", ROM1, None), ("local", ROM2_BOX, ROM2_SHIFT), ("local", box(-0.6, 0.0, -0.3, 0.3), None),
+    ("thin-layer", LAYER_BOX, ROM2_SHIFT)], indirect=["dense_case"],
+    ids=["rom1-circle", "rom2-box", "box-on-real-axis", "thin-layer-box"])
 def test_krylov_region_equals_dense_qz(dense_case, region, shift):
     ops, ref, tol = dense_case
     spec = airfoil_rom.spectrum(ops, region, shift)
@@ -131,6 +139,7 @@ def test_krylov_region_equals_dense_qz(dense_case, region, shift):
     assert np.abs(Mx - np.eye(len(lam))).max() < 1e-6
 
 
+@pytest.mark.parametrize("dense_case", ["local"], indirect=True)
 def test_counts_and_conjugate_symmetry(dense_case):
     ops, ref, _ = dense_case
     spec = airfoil_rom.spectrum(ops, circle(0.0, 0.0, 2.0), left=False)
