@@ -23,6 +23,7 @@ rr = pytest.importorskip("rerun")
 psutil = pytest.importorskip("psutil")
 from rerun.chunk import RrdReader  # noqa: E402
 
+from eigenfoil.core.conventions import EIGEN_FAR_FIELD  # noqa: E402
 from eigenfoil.core.flutter_case import run_case  # noqa: E402
 from eigenfoil.core.eigenmodes import QuadraticPencil, blas_threads, circle, eigenmodes  # noqa: E402
 from eigenfoil.core.geometry import load_airfoil  # noqa: E402
@@ -169,7 +170,8 @@ def recorded(tmp_path_factory, rerun_env):
 def api():
     """The same case through the API (run_case, eigenmodes, eigenmode_rom, frequency_response)."""
     with blas_threads(1):
-        case = run_case(load_airfoil(AIRFOIL), MACH, ALPHA, grid=GRID, states=STATES)  # the record default: shift "auto"
+        case = run_case(load_airfoil(AIRFOIL), MACH, ALPHA, grid=GRID, states=STATES,
+                            far_field=EIGEN_FAR_FIELD)  # record's defaults: shift "auto", local far field
         ops = case.ops
         pencil = QuadraticPencil(ops.A0, ops.A1, ops.A2)
         spectrum = eigenmodes(pencil, region=REGION, left=True)
@@ -516,7 +518,8 @@ def test_boundary_points_on_the_mach_timeline(boundary_recorded):
     # one point against the API: steady field, eigenvalues in the region, Ritz values, root locus
     m = BOUNDARY_MACHS[1]
     with blas_threads(1):
-        case = run_case(load_airfoil(AIRFOIL), m, ALPHA, grid=GRID, states=STATES)  # the record default: shift "auto"
+        case = run_case(load_airfoil(AIRFOIL), m, ALPHA, grid=GRID, states=STATES,
+                            far_field=EIGEN_FAR_FIELD)  # record's defaults: shift "auto", local far field
         ops = case.ops
         spec = eigenmodes(QuadraticPencil(ops.A0, ops.A1, ops.A2), region=BOUNDARY_REGION, left=False)
     k = round(1000 * m)
