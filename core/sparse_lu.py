@@ -171,6 +171,16 @@ def clear_cache() -> None:
         _cache.clear()
 
 
+def _checked_rhs(b, trans: str, shape) -> np.ndarray:
+    """b as an array, checked against a factor of ``shape`` and the solve's ``trans`` (ValueError otherwise)."""
+    if trans not in ("N", "T", "H"):
+        raise ValueError(f"trans must be 'N', 'T' or 'H', got {trans!r}")
+    b = np.asarray(b)
+    if b.ndim not in (1, 2) or b.shape[0] != shape[0]:
+        raise ValueError(f"right-hand side of shape {b.shape} for a {shape[0]} x {shape[1]} factor")
+    return b
+
+
 class Factor:
     """The sparse LU of a square matrix M. ``solve(b, trans)`` solves M x = b ('N'), M^T x = b ('T') or M^H x = b
     ('H') for a vector (n,) or a block (n, k); complex right-hand sides of a real M are solved by parts.
@@ -201,11 +211,7 @@ class Factor:
 
     def solve(self, b, trans: str = "N") -> np.ndarray:
         """x with M x = b ('N'), M^T x = b ('T') or M^H x = b ('H'); b is (n,) or (n, k)."""
-        if trans not in ("N", "T", "H"):
-            raise ValueError(f"trans must be 'N', 'T' or 'H', got {trans!r}")
-        b = np.asarray(b)
-        if b.ndim not in (1, 2) or b.shape[0] != self.shape[0]:
-            raise ValueError(f"right-hand side of shape {b.shape} for a {self.shape[0]} x {self.shape[1]} factor")
+        b = _checked_rhs(b, trans, self.shape)
         if self.dtype.kind != "c" and np.iscomplexobj(b):
             if trans == "H":
                 trans = "T"
@@ -302,11 +308,7 @@ class SchurFactor:
 
     def solve(self, b, trans: str = "N") -> np.ndarray:
         """x with M x = b ('N'), M^T x = b ('T') or M^H x = b ('H'); b is (n,) or (n, k)."""
-        if trans not in ("N", "T", "H"):
-            raise ValueError(f"trans must be 'N', 'T' or 'H', got {trans!r}")
-        b = np.asarray(b)
-        if b.ndim not in (1, 2) or b.shape[0] != self.shape[0]:
-            raise ValueError(f"right-hand side of shape {b.shape} for a {self.shape[0]} x {self.shape[1]} factor")
+        b = _checked_rhs(b, trans, self.shape)
         if trans == "H":
             return np.conj(self.solve(np.conj(b), "T"))
         na, an, inv = (self._na, self._an, self._inv) if trans == "N" else self._transposes()

@@ -1,4 +1,7 @@
 
+import os
+import threading
+
 import pytest
 
 
@@ -35,3 +38,32 @@ def subsonic(grid_default, disc_default):
 @pytest.fixture(scope="session")
 def transonic_sym(grid_default, disc_default):
     return steady.solve_steady(grid_default, 0.8, 0.0, disc=disc_default)
+
+
+def with_stderr_on_a_terminal(run):
+    """``run(fd)`` with ``fd`` the slave side of a pseudo-terminal (pass it as a child's stderr); returns (run's
+    value, everything written to the terminal, decoded)."""
+    import pty
+
+    master, slave = pty.openpty()
+    chunks: list[bytes] = []
+
+    def drain():
+        while True:
+            try:
+                data = os.read(master, 4096)
+            except OSError:
+                return
+            if not data:
+                return
+            chunks.append(data)
+
+    reader = threading.Thread(target=drain, daemon=True)
+    reader.start()
+    try:
+        value = run(slave)
+    finally:
+        os.close(slave)
+        reader.join(timeout=10)
+        os.close(master)
+    return value, b"".join(chunks).decode()

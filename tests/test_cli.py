@@ -9,11 +9,11 @@ import math
 import os
 import subprocess
 import sys
-import threading
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
+from conftest import with_stderr_on_a_terminal
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -118,30 +118,9 @@ def test_human_output():
 
 def test_progress_on_a_terminal():
     """With stderr on a TTY, a self-overwriting progress line (Newton step, continuation Mach, residual)."""
-    pty = pytest.importorskip("pty")
-    master, slave = pty.openpty()
-    chunks: list[bytes] = []
-
-    def drain():
-        while True:
-            try:
-                data = os.read(master, 4096)
-            except OSError:
-                return
-            if not data:
-                return
-            chunks.append(data)
-
-    reader = threading.Thread(target=drain, daemon=True)
-    reader.start()
-    try:
-        p = run(*steady(mach="0.7", alpha="1"), stderr=slave)
-    finally:
-        os.close(slave)
-        reader.join(timeout=10)
-        os.close(master)
+    pytest.importorskip("pty")
+    p, err = with_stderr_on_a_terminal(lambda fd: run(*steady(mach="0.7", alpha="1"), stderr=fd))
     assert p.returncode == 0
-    err = b"".join(chunks).decode()
     assert "Newton step" in err and "M = 0.7000" in err and "residual" in err
     assert "\n" not in err.replace("\r\n", "\r").replace("\r", "")  # one line, rewritten in place
     assert "c_l" in p.stdout and "Newton step" not in p.stdout

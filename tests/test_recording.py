@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import with_stderr_on_a_terminal
 
 rr = pytest.importorskip("rerun")
 psutil = pytest.importorskip("psutil")
@@ -599,33 +600,11 @@ SMALL_SWEEP = ["record", "boundary", *SMALL, "--mach", "0.5,0.6"]
 
 def run_on_a_terminal(argv, cwd) -> tuple[int, str, str]:
     """Run ``python -m eigenfoil.explorer ARGV`` with stderr on a pseudo-terminal: (exit code, stdout, stderr)."""
-    import pty
-    import threading
-
-    master, slave = pty.openpty()
-    chunks = []
-
-    def drain():
-        while True:
-            try:
-                data = os.read(master, 4096)
-            except OSError:
-                return
-            if not data:
-                return
-            chunks.append(data)
-
-    reader = threading.Thread(target=drain, daemon=True)
-    reader.start()
     env = dict(os.environ, PYTHONPATH=str(ROOT), OPENBLAS_NUM_THREADS="1")
-    try:
-        p = subprocess.run([sys.executable, "-m", "eigenfoil.explorer", *argv], cwd=cwd, env=env, stdout=subprocess.PIPE,
-                           stderr=slave, stdin=subprocess.DEVNULL, text=True, timeout=300)
-    finally:
-        os.close(slave)
-        reader.join(timeout=10)
-        os.close(master)
-    return p.returncode, p.stdout, b"".join(chunks).decode()
+    p, err = with_stderr_on_a_terminal(lambda fd: subprocess.run(
+        [sys.executable, "-m", "eigenfoil.explorer", *argv], cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=fd,
+        stdin=subprocess.DEVNULL, text=True, timeout=300))
+    return p.returncode, p.stdout, err
 
 
 @pytest.mark.parametrize("argv, stages", [
