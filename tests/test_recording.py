@@ -490,7 +490,8 @@ def test_boundary_matches_flutter_boundary(boundary_recorded):
     from eigenfoil.core.flutter_boundary import flutter_boundary
 
     _, ents, seconds = boundary_recorded
-    rows = flutter_boundary(AIRFOIL, ALPHA, list(BOUNDARY_MACHS), grid=GRID, states=STATES, workers=0)
+    rows = flutter_boundary(AIRFOIL, ALPHA, list(BOUNDARY_MACHS), grid=GRID, states=STATES, workers=0,
+                            far_field=EIGEN_FAR_FIELD)  # record's default
     pts = ents["/boundary/points"]
     np.testing.assert_array_equal(values(pts, "mach")[0], BOUNDARY_MACHS)
     assert values(pts, "status")[0] == [r["status"] for r in rows]
