@@ -7,8 +7,8 @@ Part 1, the direct frequency response of NACA 64A010 at M 0.79, alpha 0 (equatio
 257x101. Per frequency, as ``core.unsteady.frequency_response`` does it: matrix (A0 + j w A1 + w^2 A2 to CSC), LU,
 solve (right-hand sides and back-substitution, plunge and pitch), loads. "before": ``scipy.sparse.linalg.splu`` with
 ``permc_spec="MMD_AT_PLUS_A"`` (what every LU of core/ was); "now": ``core.sparse_lu.factorise`` with the ordering of
-the operators (``LinearOperators.ordering()``: METIS nested dissection of the union pattern of A0, A1, A2), computed
-once per pattern and shown separately ("order", not in the per-frequency times). Each time is the median of REPEATS
+the operators (``sparse_lu.ordering(A0, A1, A2)``: METIS nested dissection of their union pattern; local far
+field), computed once per pattern and shown separately ("order", not in the per-frequency times). Each time is the median of REPEATS
 at each of omega_bar = 0, 0.5, 1, 1.5, 2, averaged over them. fill = nnz(L + U) / nnz(matrix); LU/bef and tot/bef:
 the LU and the whole per-frequency solve against "before"; max |dy|/|y|: the largest difference of c_l, c_m
 between the two, relative to the largest coefficient.

@@ -50,7 +50,7 @@ stiffness terms ``|e| c_k z_k (u_k . D+ N)`` (c_r = (sbar - sigma) Pi_rr, c_t = 
 ``y1 = phi_c / a``, ``y2 = y1 / a`` for the mass term (the grid elements' density perturbation is a centroid value
 too). The stretching terms are corrections at the centroid to the fully integrated unstretched form (their
 coefficients vanish with sigma), as the grid elements' density terms are. Every auxiliary unknown belongs to one
-element, so core.unsteady.DirectSolver eliminates them before the LU without fill beyond the element blocks.
+element, so core.sparse_lu.SchurFactor eliminates them before the LU without fill beyond the element blocks.
 
 Wake. The cut continues through the layer along the ray theta = 0 with a jump unknown at every layer node. The jump
 of the continued field obeys ``d_x g = -lam (s_r - M^2) / beta^2 g`` (the jump g0 exp(-lam x) of the physical
