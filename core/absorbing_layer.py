@@ -307,13 +307,5 @@ def absorbing_layer(grid: OGrid, mach: float, alpha: float, spec: LayerSpec, n: 
     for which, t in edge_triplets(ff, wk, col[:, L], n + g_end, n + g_end, n).items():
         trip[which].extend(t)
 
-    mats = []
-    for which in (0, 1, 2):
-        rr = np.concatenate([np.asarray(t[0]).ravel() for t in trip[which]])
-        cc = np.concatenate([np.asarray(t[1]).ravel() for t in trip[which]])
-        vv = np.concatenate([np.broadcast_to(t[2], np.shape(t[0])).ravel() for t in trip[which]])
-        A = sp.csr_matrix((vv, (rr, cc)), shape=(size, size))
-        A.sum_duplicates()
-        A.eliminate_zeros()
-        mats.append(A)
+    mats = [elements.assemble(trip[which], size) for which in (0, 1, 2)]
     return AbsorbingLayer(spec, radii, x, y, virtual, ff, wk, node0, aux0, size, *mats)

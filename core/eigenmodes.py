@@ -171,6 +171,14 @@ class QuadraticPencil:
         r = np.abs(np.asarray(lam))
         return a0 + r * a1 + r * r * a2
 
+    def lu(self, M):
+        """The sparse LU (core.sparse_lu) of a matrix with this pencil's pattern, e.g. Q(sigma): the element-local
+        auxiliary unknowns eliminated first if there are any, else with the cached nested-dissection ordering of the
+        union pattern of A0, A1, A2."""
+        if self.local is not None:
+            return sparse_lu.factorise(M, eliminate=self.local)
+        return sparse_lu.factorise(M, sparse_lu.ordering(self.A0, self.A1, self.A2))
+
     def factor(self, sigma) -> "PencilFactor":
         """One complex sparse LU of Q(sigma) (n x n, :func:`core.sparse_lu.factorise` with the cached ordering of the
         union pattern of A0, A1, A2), shared by eigensolvers and reductors at this shift."""
@@ -208,10 +216,7 @@ class PencilFactor:
         self.sigma = complex(sigma)
         Qs = pencil.Q(self.sigma).astype(complex).tocsc()
         try:
-            if pencil.local is None:
-                self.lu = sparse_lu.factorise(Qs, sparse_lu.ordering(pencil.A0, pencil.A1, pencil.A2))
-            else:
-                self.lu = sparse_lu.factorise(Qs, eliminate=pencil.local)
+            self.lu = pencil.lu(Qs)
         except RuntimeError as exc:  # "Factor is exactly singular"
             raise ValueError(f"Q(sigma) is singular at sigma = {self.sigma}: move the shift ({exc})") from None
         self.A1s = (pencil.A1 - 2 * self.sigma * pencil.A2).astype(complex).tocsr()

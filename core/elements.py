@@ -1,4 +1,5 @@
-"""Isoparametric bilinear quadrilaterals, vectorised over elements (shape functions, gradients, stiffness).
+"""Isoparametric bilinear quadrilaterals, vectorised over elements (shape functions, gradients, stiffness), and the
+assembly of element terms into sparse matrices.
 
 Local node order (xi, eta): (-1,-1), (1,-1), (1,1), (-1,1). Every function takes element coordinate arrays
 ``xe, ye`` of shape (ne, 4) and works with complex coordinates too (complex-step derivatives along grid motions).
@@ -6,6 +7,7 @@ Local node order (xi, eta): (-1,-1), (1,-1), (1,1), (-1,1). Every function takes
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 XI = np.array([-1.0, 1.0, 1.0, -1.0])
 ETA = np.array([-1.0, -1.0, 1.0, 1.0])
@@ -51,3 +53,15 @@ def stiffness(xe: np.ndarray, ye: np.ndarray) -> np.ndarray:
 def _absdet(det):
     """|det J| that stays complex-step safe (sign taken from the real part)."""
     return np.where(np.real(det) < 0, -det, det)
+
+
+def assemble(triplets, size: int) -> sp.csr_matrix:
+    """The size x size CSR matrix of a list of (rows, cols, values) triplets (values broadcast to the rows' shape;
+    duplicates summed, exact zeros dropped)."""
+    r = np.concatenate([np.asarray(t[0]).ravel() for t in triplets])
+    c = np.concatenate([np.asarray(t[1]).ravel() for t in triplets])
+    v = np.concatenate([np.broadcast_to(t[2], np.shape(t[0])).ravel() for t in triplets])
+    A = sp.csr_matrix((v, (r, c)), shape=(size, size))
+    A.sum_duplicates()
+    A.eliminate_zeros()
+    return A

@@ -45,8 +45,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["Ordering", "Factor", "SchurFactor", "PivotingWarning", "factorise", "ordering", "pattern_key", "clear_cache",
-           "DIAG_PIVOT_THRESH", "BACKWARD_ERROR_TOL"]
+__all__ = ["Ordering", "Factor", "SchurFactor", "PivotingWarning", "factorise", "ordering", "pattern_key",
+           "clear_cache", "local_inverse", "DIAG_PIVOT_THRESH", "BACKWARD_ERROR_TOL"]
 
 DIAG_PIVOT_THRESH = 0.1  # SuperLU keeps the diagonal pivot unless it is below 0.1 x the largest in its column
 BACKWARD_ERROR_TOL = 1e-8  # of the first solve; above it the matrix is factorised again with partial pivoting
@@ -301,9 +301,13 @@ class SchurFactor:
         """That of the Schur complement's checked first solve."""
         return self.inner.backward_error
 
-    def _transposes(self):
+    def _blocks(self, trans: str):
+        """(upper right, lower left, inverse of the lower right block) of M ('N') or of M^T ('T'):
+        M^T = [[M_nn^T, M_an^T], [M_na^T, M_aa^T]]."""
+        if trans == "N":
+            return self._na, self._an, self._inv
         if self._t is None:
-            self._t = tuple(A.T.tocsr() for A in (self._na, self._an, self._inv))
+            self._t = tuple(A.T.tocsr() for A in (self._an, self._na, self._inv))
         return self._t
 
     def solve(self, b, trans: str = "N") -> np.ndarray:
@@ -311,9 +315,7 @@ class SchurFactor:
         b = _checked_rhs(b, trans, self.shape)
         if trans == "H":
             return np.conj(self.solve(np.conj(b), "T"))
-        na, an, inv = (self._na, self._an, self._inv) if trans == "N" else self._transposes()
-        if trans != "N":  # M^T = [[M_nn^T, M_an^T], [M_na^T, M_aa^T]]
-            na, an = an, na
+        na, an, inv = self._blocks(trans)
         n = self.n
         ya = inv @ b[n:]
         xn = self.inner.solve(b[:n] - na @ ya, trans)

@@ -30,16 +30,17 @@ convect the jump with the mean flow, ``dg/dt + Ubar dg/ds = 0``, by the box sche
 O((w tau_k)^3); the exact solution is g(s) = g_0 exp(-j w int ds / Ubar)). At w = 0 every g_k equals g_0 and the system
 reduces to the steady Jacobian with its single circulation column.
 
-Far field (``far_field``, one of core.conventions.FAR_FIELDS; "layer" is the default). "local": the far field of :mod:`core.far_field` closes the weak form on the outer circle,
-as in the steady problem (a compressible vortex plus the wake's doublet sheet, a Robin condition on the rest and a
-one-way term); its reflections made the flutter point depend on the outer radius (Isogai A on NACA 0002 at M 0.7:
-speed index 1.442 at R = 10, 1.637 at R = 40). "layer": the perfectly matched layer of :mod:`core.absorbing_layer`
-beyond the outer circle, in which the disturbance and the wake are damped, closed by that far field at its end; the
-layer adds nodes and auxiliary unknowns after the wake jumps (``v = [phi ; g ; layer nodes ; auxiliary]``), its
-operators act on the perturbation (K adds ``P0 (V - Vbar) + P1 Vdot``, M adds ``-P2 Vdot``), and at w = 0 it is a real
-stretching of the grid (A0 is the steady Jacobian on every row but the outer circle's). The direct solves
-(:meth:`LinearOperators.factor`) and the pencil's factors eliminate its auxiliary unknowns before the LU; with it the
-flutter point is the same at R = 10 and 40 within 0.42 % (speed index 1.629 / 1.630 in that case).
+Far field (``far_field``, one of core.conventions.FAR_FIELDS; "layer" is the default). "local": the far field of
+:mod:`core.far_field` closes the weak form on the outer circle, as in the steady problem (a compressible vortex plus the
+wake's doublet sheet, a Robin condition on the rest and a one-way term); its reflections made the flutter point depend
+on the outer radius (Isogai A on NACA 0002 at M 0.7: speed index 1.442 at R = 10, 1.637 at R = 40). "layer": the
+perfectly matched layer of :mod:`core.absorbing_layer` beyond the outer circle, in which the disturbance and the wake
+are damped, closed by that far field at its end; the layer adds nodes and auxiliary unknowns after the wake jumps
+(``v = [phi ; g ; layer nodes ; auxiliary]``), its operators act on the perturbation (K adds
+``P0 (V - Vbar) + P1 Vdot``, M adds ``-P2 Vdot``), and at w = 0 it is a real stretching of the grid (A0 is the steady
+Jacobian on every row but the outer circle's). The direct solves (:meth:`LinearOperators.factor`) and the pencil's
+factors eliminate its auxiliary unknowns before the LU; with it the flutter point is the same at R = 10 and 40 within
+0.42 % (speed index 1.629 / 1.630 in that case).
 
 The element matrices are exact derivatives of the element functions, taken by the complex step per local degree of
 freedom (vectorised over elements; no truncation error), so every term of the strained-grid ALE form, the upwinding
@@ -60,7 +61,7 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
-from . import elements, sparse_lu
+from . import elements
 from .absorbing_layer import DEFAULT_LAYER, AbsorbingLayer, LayerSpec, absorbing_layer
 from .conventions import FAR_FIELDS, MOTIONS, far_field_name
 from .eigenmodes import QuadraticPencil
@@ -398,12 +399,9 @@ class LinearOperators:
         return (self.A0 + (1j * omega) * self.A1 + omega**2 * self.A2).tocsc()
 
     def factor(self, omega: float):
-        """The sparse LU of (7) at ``omega`` (core.sparse_lu): with the nested-dissection ordering of the union
-        pattern of A0, A1, A2 (computed once per pattern), the absorbing layer's auxiliary unknowns eliminated first."""
-        lay = self.system.layer
-        if lay is None:
-            return sparse_lu.factorise(self.matrix(omega), sparse_lu.ordering(self.A0, self.A1, self.A2))
-        return sparse_lu.factorise(self.matrix(omega), eliminate=lay.aux0)
+        """The sparse LU of (7) at ``omega``, as the pencil's (:meth:`core.eigenmodes.QuadraticPencil.lu`: the
+        absorbing layer's auxiliary unknowns eliminated first, else the cached ordering of the union pattern)."""
+        return self.pencil.lu(self.matrix(omega))
 
     def rhs(self, motion: str, omega: float) -> np.ndarray:
         """Right-hand side b0 + j omega b1 + omega^2 b2 of (7) for a unit motion at the reduced frequency omega."""
@@ -517,15 +515,7 @@ def linearise(steady: SteadyFlow, axis: float = 0.25, blend_inner: float = 1.0, 
     triplets[1].append((n + k, n + k, 0.5 * sys.tau[seg]))
     triplets[1].append((n + k, n + k - 1, 0.5 * sys.tau[seg]))
 
-    mats = []
-    for which in (0, 1, 2):
-        r = np.concatenate([t[0] for t in triplets[which]])
-        c = np.concatenate([t[1] for t in triplets[which]])
-        v = np.concatenate([t[2] for t in triplets[which]])
-        A = sp.csr_matrix((v, (r, c)), shape=(N, N))
-        A.sum_duplicates()
-        A.eliminate_zeros()
-        mats.append(A)
+    mats = [elements.assemble(triplets[which], N) for which in (0, 1, 2)]
 
     # Load operators T0, T1 (per wall face, complex step on local values)
     w = d.wall_elems
