@@ -136,30 +136,40 @@ def agreement(args):
 
 
 def boundary(args):
+    """The 15-point boundaries, each computed twice in one run: every point from its finished neighbour (today's
+    default, core.flutter_boundary._chains) and every point from a cold start (the method before issue 18); the wall
+    times, their ratio and the largest relative difference of the rows."""
     from eigenfoil.core.flutter_boundary import dip, flutter_boundary
 
     OUT.mkdir(exist_ok=True)
     for foil, alpha in (("naca64a010", 1.0), ("naca0012", 0.0)):
-        path = OUT / f"boundary_{foil}_a{alpha:g}_k{args.states}.csv"
-        if path.exists() and args.fresh:
-            path.unlink()
-        t0 = time.perf_counter()
-        rows = flutter_boundary(foil, alpha, "0.5:0.85:15", states=args.states, path=path, workers=args.workers,
-                                far_field=args.far_field,
-                                progress=lambda d, n, r: r and print(f"  {foil} M = {float(r['mach']):.3f} "
-                                                                    f"{r['status']} {r['speed_index'] or ''}",
-                                                                    flush=True))
-        wall = time.perf_counter() - t0
+        runs = {}
+        for label, neighbours in (("neighbour starts", True), ("cold starts", False)):
+            path = OUT / f"boundary_{foil}_a{alpha:g}_k{args.states}{'' if neighbours else '_cold'}.csv"
+            if path.exists():  # always computed afresh: a rerun that skips points measures nothing
+                path.unlink()
+            t0 = time.perf_counter()
+            rows = flutter_boundary(foil, alpha, "0.5:0.85:15", states=args.states, path=path, workers=args.workers,
+                                    far_field=args.far_field, neighbours=neighbours)
+            runs[label] = (time.perf_counter() - t0, rows, path)
+        (w_new, rows, path), (w_old, cold, _) = runs["neighbour starts"], runs["cold starts"]
         split = {k: [float(r[k + "_seconds"]) for r in rows if r[k + "_seconds"]]
                  for k in ("steady", "linearise", "rom", "locus", "total")}
-        print(f"\n{foil} alpha = {alpha:g}: {len(rows)} points, wall {wall:.1f} s with {args.workers} workers "
-              f"(a rerun that skips points is faster); per point mean (max) s: " +
-              ", ".join(f"{k} {np.mean(v):.2f} ({np.max(v):.2f})" for k, v in split.items() if v))
-        print(f"  {'M':>6} {'status':<15} {'speed idx':>9} {'w/w_a':>7} {'omega_bar':>9}")
-        for r in rows:
+        diff = max((abs(float(a[k]) / float(b[k]) - 1) for a, b in zip(rows, cold) for k in ("speed_index",
+                    "frequency_ratio", "reduced_velocity") if a[k] and b[k]), default=float("nan"))
+        same4 = all(a["status"] == b["status"] and all(f"{float(a[k]):.4g}" == f"{float(b[k]):.4g}" for k in
+                    ("speed_index", "frequency_ratio") if a[k] and b[k]) for a, b in zip(rows, cold))
+        print(f"\n{foil} alpha = {alpha:g}: {len(rows)} points with {args.workers} workers, {args.states} states: "
+              f"wall {w_new:.1f} s from neighbours, {w_old:.1f} s from cold starts (ratio {w_new / w_old:.2f}); "
+              f"rows: largest relative difference {diff:.1e}, equal to 4 digits: {'yes' if same4 else 'NO'}; "
+              "per point mean (max) s: " + ", ".join(f"{k} {np.mean(v):.2f} ({np.max(v):.2f})"
+                                                      for k, v in split.items() if v))
+        print(f"  {'M':>6} {'status':<15} {'speed idx':>9} {'w/w_a':>7} {'omega_bar':>9} {'Newton':>6} (cold)")
+        for r, c in zip(rows, cold):
             if r["status"] == "flutter":
                 print(f"  {float(r['mach']):6.3f} {r['status']:<15} {float(r['speed_index']):9.4f} "
-                      f"{float(r['frequency_ratio']):7.4f} {float(r['omega_bar']):9.4f}")
+                      f"{float(r['frequency_ratio']):7.4f} {float(r['omega_bar']):9.4f} {r['newton_steps']:>6} "
+                      f"({c['newton_steps']})")
             else:
                 print(f"  {float(r['mach']):6.3f} {r['status']:<15} {r['message'][:80]}")
         d = dip(rows)
@@ -200,7 +210,6 @@ def main():
     p.add_argument("--grid", default="129x51")
     p.add_argument("--states", type=int, nargs="*", default=None)
     p.add_argument("--workers", type=int, default=2)
-    p.add_argument("--fresh", action="store_true", help="boundary: delete the CSV first (else a rerun resumes)")
     p.add_argument("--far-field", default=FAR_FIELDS[0], choices=FAR_FIELDS,
                    help="far field of the linearised flow (default: the absorbing layer)")
     p.add_argument("--json", default=None, metavar="FILE", help="radius: write its figures to FILE")

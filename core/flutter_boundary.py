@@ -1,6 +1,13 @@
-"""Flutter boundary against Mach number: independent points (core.flutter_case.run_case each), run serially, on local Dask
-worker processes or on an existing dask.distributed cluster, with every finished point appended to a CSV file at
-once (flushed and fsynced), so a crash loses nothing finished and a rerun skips the finished points.
+"""Flutter boundary against Mach number: points of core.flutter_case.run_case, run serially, on local Dask worker
+processes or on an existing dask.distributed cluster, with every finished point appended to a CSV file at once
+(flushed and fsynced), so a crash loses nothing finished and a rerun skips the finished points.
+
+Each point starts from a finished neighbour (core.flutter_case.NeighbourStart: Newton's method from its steady flow,
+the first Arnoldi-Ritz model about its tuned shift), which saves the continuation and usually one or two tuning
+passes of the shift; the rows agree with cold starts within the shift tuning's tolerance (measured: 2e-8 with 73
+states on 129x51, NACA 64A010 alpha 1, 15 points, benchmarks/flutter.py boundary; 3e-5 with 37 states on 65x25). Serially the points run in ascending Mach number; on workers, chains grow from
+evenly spaced seeds (two workers: from both ends towards the middle, see _chains). ``neighbours=False`` computes
+every point independently from a cold start.
 
 CSV columns: COLUMNS. ``status`` is one of
 
@@ -36,7 +43,7 @@ from .airfoil_rom import DEFAULT_STATES
 from .conventions import FAR_FIELDS, count_range, far_field_name
 from .eigenmodes import blas_threads
 from .files import atomic_write
-from .flutter_case import check_shift_or_auto, resolve_section, run_case
+from .flutter_case import NEIGHBOUR_MACH, NeighbourStart, check_shift_or_auto, resolve_section, run_case
 from .full_potential import check_condition
 from .geometry import Airfoil, load_airfoil
 from .steady import ConvergenceError
@@ -115,9 +122,21 @@ def _fmt(x) -> str:
     return str(x)
 
 
-def compute_point(case: BoundarySpec, mach: float) -> dict:
+def compute_point(case: BoundarySpec, mach: float, start: NeighbourStart | None = None) -> dict:
     """One boundary point: the CSV row (strings) of run_case at this Mach number. Never raises for a failed point
-    (status no-convergence / error); single-threaded BLAS (many small dense products, one sparse LU)."""
+    (status no-convergence / error); single-threaded BLAS (many small dense products, one sparse LU). ``start``: a
+    neighbouring point's NeighbourStart (core.flutter_case), or None for a cold start."""
+    return _point(case, mach, start)[0]
+
+
+def _chained_point(case: BoundarySpec, mach: float, start=None):
+    """compute_point with its neighbour's start; returns (row, the NeighbourStart this point hands on or None)."""
+    if isinstance(start, tuple):  # the (row, start) result of the neighbouring task
+        start = start[1]
+    return _point(case, mach, start)
+
+
+def _point(case: BoundarySpec, mach: float, start: NeighbourStart | None):
     t0 = time.perf_counter()
     row = {c: "" for c in COLUMNS}
     row.update(case.key())
@@ -129,15 +148,15 @@ def compute_point(case: BoundarySpec, mach: float) -> dict:
             u = u_bar_grid(case.section, case.u_hi, case.u_points)
             c = run_case(case.airfoil, mach, case.alpha, grid=tuple(case.grid), radius=case.radius,
                          section=case.section, states=case.states, shift=case.shift, u_bar=u,
-                         steady_options=opts, far_field=case.far_field)
+                         steady_options=opts, far_field=case.far_field, start=start)
     except ConvergenceError as exc:
         row.update(status="no-convergence", message=" ".join(str(exc).split()),
                    newton_steps=str(len(exc.history)), total_seconds=_fmt(time.perf_counter() - t0))
-        return row
+        return row, None
     except Exception as exc:  # noqa: BLE001 (a point's failure is its row, never the whole boundary's)
         msg = " ".join(f"{type(exc).__name__}: {exc}".split())
         row.update(status="error", message=msg, total_seconds=_fmt(time.perf_counter() - t0))
-        return row
+        return row, None
     t = c.timings
     row.update(steady_cl=_fmt(c.steady.cl), max_local_mach=_fmt(c.steady.max_mach),
                newton_steps=str(c.steady.iterations), steady_seconds=_fmt(t["steady"]),
@@ -157,7 +176,7 @@ def compute_point(case: BoundarySpec, mach: float) -> dict:
                                               f"{ROM_ERROR_WARN:.0%}): use more states" if err > ROM_ERROR_WARN
                                               else ""),
                    total_seconds=_fmt(time.perf_counter() - t0))
-    return row
+    return row, NeighbourStart.of(c)
 
 
 # ----------------------------------------------------------------------------------------------------------------------
@@ -319,10 +338,17 @@ def connect(scheduler: str | None, workers: int, n_tasks: int):
             raise SchedulerError(f"cannot connect to the Dask scheduler at {scheduler!r}: "
                                  f"{' '.join(str(exc).split()) or type(exc).__name__}") from None
         return client, None
+    import dask
+
     n = max(1, min(int(workers), n_tasks))
     try:
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR)
+        # Dask's nannies set MALLOC_TRIM_THRESHOLD_=65536 in their workers, which returns every freed block of more
+        # than 64 KiB to the system at once: the numpy temporaries of the linearisation and the Arnoldi build are
+        # then page-faulted in afresh each time, and a boundary point took 2-3 times as long as in this process
+        # (measured, 2026-12-17). glibc's own adaptive thresholds are kept instead.
+        with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   silence_logs=logging.ERROR)
         client = Client(cluster, set_as_default=False)
     except Exception as exc:  # noqa: BLE001
         raise SchedulerError(f"cannot start local Dask workers: {' '.join(str(exc).split())}") from None
@@ -330,13 +356,16 @@ def connect(scheduler: str | None, workers: int, n_tasks: int):
 
 
 def run_boundary(case: BoundarySpec, machs, path, scheduler: str | None = None, workers: int | None = None,
-                 progress=None) -> list[dict]:
+                 progress=None, neighbours: bool = True) -> list[dict]:
     """Compute the flutter boundary at the Mach numbers ``machs`` into the CSV ``path``.
 
     Finished points already in the file (status other than 'error') are skipped; the others are computed serially
     in this process (workers = 0), on a LocalCluster of ``workers`` processes (default: min(2, cpu count)), or on
     the scheduler at ``scheduler``; each row is appended as its point finishes. progress(done, total, row) after each
     point (row None for the skipped ones at the start). At the end the file is rewritten sorted by Mach number.
+    ``neighbours``: each point starts from a finished neighbour (its steady flow and tuned shift,
+    core.flutter_case.NeighbourStart; the chains of _chains on workers); False computes every point from a cold
+    start, independently (the rows agree to about 1e-5 relative: the tolerance of the shift tuning).
     Returns all rows of the boundary (sorted). ValueError for a file of another boundary; SchedulerError when the
     cluster cannot be reached."""
     machs = [float(m) for m in machs]
@@ -356,14 +385,21 @@ def run_boundary(case: BoundarySpec, machs, path, scheduler: str | None = None, 
             client, cluster = connect(scheduler, workers, len(todo))
         writer = _Writer(path) if path is not None else None
         try:
-            if client is None:
-                results = (compute_point(case, m) for m in todo)
-            else:
-                from distributed import as_completed
+            todo.sort()
+            if not neighbours:
+                if client is None:
+                    results = (compute_point(case, m) for m in todo)
+                else:
+                    from distributed import as_completed
 
-                futures = [client.submit(compute_point, case, m, pure=False, key=f"eigenfoil-boundary-{m!r}-{k}-"
-                                         f"{os.getpid()}-{time.time_ns()}") for k, m in enumerate(todo)]
-                results = (f.result() for f in as_completed(futures, loop=client.loop))
+                    futures = [client.submit(compute_point, case, m, pure=False, key=f"eigenfoil-boundary-{m!r}-{k}-"
+                                             f"{os.getpid()}-{time.time_ns()}") for k, m in enumerate(todo)]
+                    results = (f.result() for f in as_completed(futures, loop=client.loop))
+            elif client is None:
+                results = _serial(case, todo)
+            else:
+                slots = max(1, sum(client.nthreads().values())) if scheduler else max(1, min(int(workers), len(todo)))
+                results = _chains(client, case, todo, slots)
             for row in results:
                 got.append(row)
                 if writer is not None:
@@ -386,6 +422,59 @@ def run_boundary(case: BoundarySpec, machs, path, scheduler: str | None = None, 
     return [r for r in read_rows(path) if round(float(r["mach"]), 12) in want]
 
 
+def _serial(case: BoundarySpec, machs):
+    """The points in ascending order, each starting from the one before (core.flutter_case.NeighbourStart)."""
+    start = None
+    for m in machs:
+        row, start = _point(case, m, start)
+        yield row
+
+
+def _chains(client, case: BoundarySpec, machs, slots: int):
+    """The points (ascending Mach numbers) on ``slots`` Dask workers, each point starting from a neighbour that has
+    finished: the slots start at evenly spaced points (two slots: the lowest and the highest Mach number) and grow
+    their chains towards each other, so the work balances itself and every point but the first of each chain has
+    a neighbour's start. Yields the rows as the points finish."""
+    from distributed import as_completed
+
+    n = len(machs)
+    claimed, finished = [False] * n, {}
+    tag = f"{os.getpid()}-{time.time_ns()}"
+
+    def submit(j, hint, direction):
+        claimed[j] = True
+        fut = client.submit(_chained_point, case, machs[j], hint, pure=False,
+                            key=f"eigenfoil-boundary-{machs[j]!r}-{j}-{tag}")
+        info[fut.key] = (j, direction)
+        return fut
+
+    def next_point(i, d):
+        """The next point of the chain that finished point i going in direction d: (j, neighbour index, d)."""
+        for j, dj in ((i + d, d), (i - d, -d)):
+            if 0 <= j < n and not claimed[j]:
+                return j, i, dj
+        free = [j for j in range(n) if not claimed[j]]
+        for j in free:  # a new chain beside a finished point
+            for nb in (j - 1, j + 1):
+                if nb in finished and abs(machs[nb] - machs[j]) <= NEIGHBOUR_MACH:
+                    return j, nb, (1 if nb < j else -1)
+        return (free[0], None, 1) if free else None
+
+    info: dict = {}
+    seeds = sorted({round(x) for x in np.linspace(0, n - 1, min(slots, n))})
+    futures = [submit(j, None, -1 if (j == n - 1 and n > 1) else 1) for j in seeds]
+    pending = as_completed(futures, loop=client.loop)
+    for fut in pending:
+        i, d = info.pop(fut.key)
+        row, _ = fut.result()
+        finished[i] = fut
+        nxt = next_point(i, d)
+        if nxt is not None:
+            j, nb, dj = nxt
+            pending.add(submit(j, finished[nb] if nb is not None else None, dj))
+        yield row
+
+
 def dip(rows) -> tuple[float, float] | None:
     """(Mach, speed index) of the lowest flutter speed index among the rows (the bottom of the transonic dip)."""
     pts = [(float(r["speed_index"]), float(r["mach"])) for r in rows if r["status"] == "flutter"]
@@ -398,7 +487,7 @@ def dip(rows) -> tuple[float, float] | None:
 def flutter_boundary(airfoil, alpha: float, machs, section="isogai-a", grid=(129, 51), radius: float = 10.0,
                      states: int = DEFAULT_STATES, shift="auto", u_max: float | None = None, path=None,
                      scheduler: str | None = None, workers: int | None = None, progress=None,
-                     max_iter: int | None = None, far_field: str = FAR_FIELDS[0]) -> list[dict]:
+                     max_iter: int | None = None, far_field: str = FAR_FIELDS[0], neighbours: bool = True) -> list[dict]:
     """Convenience wrapper of run_boundary: airfoil a name, file or Airfoil; section a preset name or TypicalSection;
     machs an array or a 'start:stop:count' string (parse_mach); path None keeps the rows in memory only (no CSV)."""
     sec = resolve_section(section)
@@ -407,4 +496,5 @@ def flutter_boundary(airfoil, alpha: float, machs, section="isogai-a", grid=(129
     foil = airfoil if isinstance(airfoil, Airfoil) else load_airfoil(str(airfoil))
     case = BoundarySpec(foil, float(alpha), sec, tuple(int(v) for v in grid), float(radius), int(states),
                         check_shift_or_auto(shift), u_max, max_iter=max_iter, far_field=far_field_name(far_field))
-    return run_boundary(case, m, path, scheduler=scheduler, workers=workers, progress=progress)
+    return run_boundary(case, m, path, scheduler=scheduler, workers=workers, progress=progress,
+                        neighbours=neighbours)

@@ -42,17 +42,42 @@ from .conventions import FAR_FIELDS, far_field_name
 from .full_potential import check_condition
 from .geometry import Airfoil, load_airfoil
 from .grid import make_ogrid, parse_grid
-from .steady import solve_steady
+from .steady import ConvergenceError, solve_steady
 from .typical_section import PRESETS, TypicalSection
 from .unsteady import linearise
 
-__all__ = ["FlutterCase", "run_case", "flutter_rom", "resolve_section", "check_shift_or_auto", "default_u_bar",
-           "STAGES", "DEFAULT_SHIFT", "DEFAULT_STATES"]
+__all__ = ["FlutterCase", "NeighbourStart", "run_case", "flutter_rom", "resolve_section", "check_shift_or_auto",
+           "default_u_bar", "STAGES", "DEFAULT_SHIFT", "DEFAULT_STATES"]
 
 STAGES = ("grid", "steady", "linearise", "rom", "locus")
 AUTO_SHIFT_REAL = 0.1  # real part of the tuned shift (a small positive damping keeps the shifted pencil regular)
 AUTO_SHIFT_TOL = 0.02  # relative change of the flutter omega_bar that ends the tuning
 AUTO_SHIFT_PASSES = 4
+NEIGHBOUR_MACH = 0.05  # a NeighbourStart further than this in Mach number is not used
+NEIGHBOUR_STEPS = 10
+NEIGHBOUR_OMEGA = 0.3  # the first model about a neighbour's shift is kept if its flutter omega_bar is this close  # Newton steps allowed from a neighbour's steady flow before the cold start takes over
+
+
+@dataclass(frozen=True, eq=False)
+class NeighbourStart:
+    """What a case passes to the next one of a sweep: its Mach number, its converged steady unknowns ``potential``
+    (core.steady.SteadyFlow.U) and the shift of its final model (``shift``; None when it found no flutter).
+
+    run_case(start=...) tries Newton's method from ``potential`` (at most NEIGHBOUR_STEPS steps, then the cold
+    start) and, with shift "auto", builds its first model about ``shift`` instead of DEFAULT_SHIFT (if that model
+    finds no flutter, or flutter further than NEIGHBOUR_OMEGA (relative) from the neighbour's frequency, the tuning
+    starts again from DEFAULT_SHIFT, as without a start). The answer is the same
+    as from a cold start to the tolerances of Newton's method (1e-10) and of the shift tuning (AUTO_SHIFT_TOL: the
+    tuned models agree with V-g to about 1e-5 in u_bar)."""
+
+    mach: float
+    potential: np.ndarray = field(repr=False)
+    shift: complex | None = None
+
+    @classmethod
+    def of(cls, case: FlutterCase) -> NeighbourStart:
+        """The start a finished case hands on."""
+        return cls(case.mach, case.steady.U, case.shifts[-1] if case.flutter is not None else None)
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,6 +96,7 @@ class FlutterCase:
     flutter: FlutterPoint | None
     timings: dict
     shifts: tuple = ()  # the shift of every model built (the last is the one of ``rom``)
+    steady_from: float | None = None  # Mach number of the NeighbourStart whose steady flow Newton started from
 
 
 def check_shift_or_auto(shift):
@@ -105,13 +131,14 @@ def _grid_shape(grid):
 def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float = 10.0, section="isogai-a",
              states: int = DEFAULT_STATES, shift="auto", u_bar=None, progress=None,
              structural_only: bool = False, steady_options: dict | None = None, grid_object=None,
-             far_field: str = FAR_FIELDS[0]) -> FlutterCase:
+             far_field: str = FAR_FIELDS[0], start: NeighbourStart | None = None) -> FlutterCase:
     """Run the aeroelastic chain for an airfoil (name, file or core.geometry.Airfoil) at Mach ``mach`` and ``alpha``
     degrees. section: preset name or TypicalSection; states: Arnoldi-Ritz model size; shift: its complex shift or
     "auto" (see the module docstring);
     u_bar: reduced velocities of the root locus (default core.aeroelastic.u_bar_grid); grid_object: an OGrid of this
     airfoil already built (then ``grid`` and ``radius`` are taken from it); far_field: one of FAR_FIELDS
-    (core.conventions) for the linearised flow.
+    (core.conventions) for the linearised flow; start: a NeighbourStart from the previous case of a sweep (its
+    steady flow and tuned shift as the starting points; FlutterCase.steady_from says whether the steady flow used it).
 
     Raises ValueError for bad input (before any heavy work) and core.steady.ConvergenceError when the steady flow
     does not converge."""
@@ -143,20 +170,38 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
 
     foil = airfoil if isinstance(airfoil, Airfoil) else load_airfoil(str(airfoil))
     g = stage("grid", lambda: grid_object if grid_object is not None else make_ogrid(foil, ni, nj, radius))
-    flow = stage("steady", lambda: solve_steady(g, mach, alpha, **(steady_options or {})))
+    opts = dict(steady_options or {})
+    near = start is not None and abs(start.mach - mach) <= NEIGHBOUR_MACH
+    warm = []  # the neighbour's Mach number, if Newton's method converged from its steady flow
+
+    def steady():
+        if near and start.potential.shape == (g.n_nodes + 1,):
+            try:
+                flow = solve_steady(g, mach, alpha, initial=start.potential,
+                                    **{**opts, "max_iter": min(NEIGHBOUR_STEPS, opts.get("max_iter", NEIGHBOUR_STEPS))})
+                warm.append(start.mach)
+                return flow
+            except ConvergenceError:
+                pass
+        return solve_steady(g, mach, alpha, **opts)
+
+    flow = stage("steady", steady)
     axis = sec.elastic_axis
     ops = stage("linearise", lambda: linearise(flow, axis, far_field=far_field))
-    rom, model, loc, shifts, t_rom = flutter_rom(ops, sec, states, shift, u, structural_only, report)
+    first = start.shift if near and start.shift is not None else None
+    rom, model, loc, shifts, t_rom = flutter_rom(ops, sec, states, shift, u, structural_only, report, first=first)
     timings.update(t_rom)
     timings["total"] = time.perf_counter() - t_all
     return FlutterCase(getattr(foil, "name", str(airfoil)), float(mach), float(alpha), sec, flow, ops, rom, model, loc,
-                loc.flutter, timings, shifts)
+                loc.flutter, timings, shifts, warm[0] if warm else None)
 
 
 def flutter_rom(ops, section: TypicalSection, states: int, shift, u_bar, structural_only: bool = False,
-                progress=None):
+                progress=None, first=None):
     """Arnoldi-Ritz model of ``ops`` (pitch about the elastic axis), coupled section and root locus on ``u_bar``;
-    ``shift`` a complex number or "auto" (tuned to the flutter point, module docstring). Returns
+    ``shift`` a complex number or "auto" (tuned to the flutter point, module docstring); ``first``: with "auto", the
+    shift of the first model (a neighbouring case's tuned shift; DEFAULT_SHIFT if None, or if the first model finds
+    no flutter or flutter far from the neighbour's frequency, see NeighbourStart). Returns
     (rom, model, locus, shifts, timings) with timings 'rom' and 'locus' (seconds, summed over the tuning passes)."""
     report = progress if progress is not None else (lambda stage, fraction: None)
     shift = check_shift_or_auto(shift)
@@ -181,7 +226,17 @@ def flutter_rom(ops, section: TypicalSection, states: int, shift, u_bar, structu
         return rom, model, loc
 
     shifts = [shift]
-    rom, model, loc = build(shift)
+    if auto and first is not None and complex(first) != shift:
+        shifts = [check_shift(first)]
+        rom, model, loc = build(shifts[0])
+        w_n = abs(shifts[0].imag)
+        if loc.flutter is None or abs(loc.flutter.omega_bar - w_n) > NEIGHBOUR_OMEGA * w_n:
+            # nothing here, or a crossing far from the neighbour's frequency (a model tuned elsewhere can show a
+            # spurious one, e.g. near omega_bar = 0): tune from the default shift, as without a start
+            shifts = [shift]
+            rom, model, loc = build(shift)
+    else:
+        rom, model, loc = build(shift)
     while auto and loc.flutter is not None and len(shifts) < AUTO_SHIFT_PASSES:
         w_f = loc.flutter.omega_bar
         new = complex(AUTO_SHIFT_REAL, w_f)

@@ -194,6 +194,51 @@ def test_boundary_on_a_dask_cluster_matches_the_local_run(tmp_path, small_bounda
             proc.kill()
 
 
+def test_neighbour_starts_give_the_cold_start_rows(small_boundary):
+    """Each point of a sweep starts from its finished neighbour (steady flow, tuned shift): the reference is the same
+    boundary with every point from a cold start. Newton's method converges to 1e-10 either way; the tuned shift then
+    differs within AUTO_SHIFT_TOL, and the 37-state tuned models agree with V-g to about 1e-4 in u_bar (benchmarks/
+    flutter.py agreement), so 1e-4 is the tolerance. The warm starts must have been used (fewer Newton steps)."""
+    machs = [0.5, 0.525, 0.55, 0.7]
+    warm = run_boundary(small_boundary, machs, None, workers=0)
+    cold = run_boundary(small_boundary, machs, None, workers=0, neighbours=False)
+    assert [r["status"] for r in warm] == [r["status"] for r in cold] == ["flutter"] * 4
+    for a, b in zip(warm, cold):
+        for k in ("speed_index", "frequency_ratio", "steady_cl"):
+            assert float(a[k]) == pytest.approx(float(b[k]), rel=1e-4, abs=1e-9), (a["mach"], k)
+    steps = [(int(a["newton_steps"]), int(b["newton_steps"])) for a, b in zip(warm, cold)]
+    assert steps[0][0] == steps[0][1] and steps[3][0] == steps[3][1]  # no neighbour within 0.05: cold starts
+    assert all(w < c for w, c in steps[1:3]), steps
+
+
+def test_chained_points_on_workers_start_from_a_finished_neighbour():
+    """core.flutter_boundary._chains: two slots start at the two ends and grow towards each other; every point but the
+    two seeds is submitted with the future of a finished neighbour. A real (in-process) Dask client with one thread
+    per slot runs a stand-in point function that records the neighbour it was given."""
+    distributed = pytest.importorskip("distributed")
+    import eigenfoil.core.flutter_boundary as fb
+
+    machs = [0.5 + 0.025 * k for k in range(7)]
+    with distributed.Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None) as client:
+        original = fb._chained_point
+        fb._chained_point = _recording_point
+        try:
+            rows = list(fb._chains(client, None, machs, 2))
+        finally:
+            fb._chained_point = original
+    got = {r["mach"]: r["from"] for r in rows}
+    assert sorted(got) == machs
+    assert got[machs[0]] is None and got[machs[-1]] is None  # the seeds
+    for m, nb in got.items():
+        if nb is not None:
+            assert abs(nb - m) == pytest.approx(0.025)  # always an adjacent, finished point
+
+
+def _recording_point(case, mach, start=None):
+    time.sleep(0.05)
+    return {"mach": mach, "from": None if start is None else start[0]["mach"]}, None
+
+
 def test_boundary_file_resume_partial_row_and_other_case(tmp_path, small_boundary):
     path = tmp_path / "b.csv"
     rows = run_boundary(small_boundary, [0.5], path, workers=0)

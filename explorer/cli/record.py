@@ -405,7 +405,7 @@ def _record_boundary(args, stdout, stderr, out, bcase, machs, u_bar, region, sig
     import numpy as np
     from eigenfoil.core.eigenmodes import blas_threads, eigenmodes
     from eigenfoil.core.flutter_boundary import shift_text
-    from eigenfoil.core.flutter_case import DEFAULT_SHIFT, run_case
+    from eigenfoil.core.flutter_case import DEFAULT_SHIFT, NeighbourStart, run_case
     from eigenfoil.core.steady import ConvergenceError
 
     from .. import recording as R
@@ -444,6 +444,7 @@ def _record_boundary(args, stdout, stderr, out, bcase, machs, u_bar, region, sig
             opts = {"callback": newton}
             if bcase.max_iter is not None:
                 opts["max_iter"] = int(bcase.max_iter)
+            start = None  # each point starts from the one before, as core.flutter_boundary's serial sweep
             for i, m in enumerate(machs, 1):
                 m = float(m)
                 newton.next_point(m)
@@ -454,10 +455,13 @@ def _record_boundary(args, stdout, stderr, out, bcase, machs, u_bar, region, sig
                 try:
                     case = run_case(bcase.airfoil, m, bcase.alpha, grid=tuple(bcase.grid), radius=bcase.radius,
                                     section=bcase.section, states=bcase.states, shift=bcase.shift, u_bar=u_bar,
-                                    progress=stage, steady_options=opts, far_field=bcase.far_field)
+                                    progress=stage, steady_options=opts, far_field=bcase.far_field, start=start)
+                    start = NeighbourStart.of(case)
                 except ConvergenceError as exc:
+                    start = None
                     case, point["status"], message = None, "no-convergence", one_line(exc)
                 except (ValueError, ArithmeticError, np.linalg.LinAlgError, RuntimeError) as exc:
+                    start = None
                     case, point["status"], message = None, "error", f"{type(exc).__name__}: {one_line(exc)}"
                 spectrum = None
                 if case is not None:
