@@ -6,8 +6,11 @@ its response and error against the direct solution, its poles and mode shapes, V
 typical section (27) for the root locus.
 
 Flutter (core/aeroelastic.py): the aerodynamic model is linearised about the section's elastic axis (as
-core.flutter_case.run_case does), coupled to the typical section (aeroelastic_model), and its root locus (on
-LOCUS_POINTS reduced velocities, flutter bisected to 1e-4) gives the flutter readouts; V-g (31) with the same model's
+core.flutter_case.run_case does, so c_l and c_m of every plot are about the elastic axis), coupled to the typical
+section (aeroelastic_model), and its root locus (on the reduced velocities of ``eigenfoil flutter``, flutter bisected
+to 1e-4) gives the flutter readouts. The defaults are those of ``eigenfoil flutter``: the far field FAR_FIELDS[0], an
+Arnoldi-Ritz model of DEFAULT_STATES states whose shift is tuned to the flutter frequency (:meth:`Analysis.tuned`
+calls core.flutter_case.flutter_rom itself); V-g (31) with the same model's
 aerodynamics (vg_from_rom) is the cross-check. At a reduced velocity the eigenvalues of (27) are solved directly
 (AeroelasticModel.eigen) and matched to the selected tracked branch (:func:`branch_state`).
 
@@ -20,18 +23,21 @@ from __future__ import annotations
 import math
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Callable
 
 import numpy as np
 from eigenfoil.core import aeroelastic as ae
 from eigenfoil.core import airfoil_rom
-from eigenfoil.core.conventions import EIGEN_FAR_FIELD, MOTIONS, ROM_NAMES, check_states, rom_method
+from eigenfoil.core.airfoil_rom import DEFAULT_SHIFT
+from eigenfoil.core.conventions import DEFAULT_STATES, FAR_FIELDS, MIN_STATES, MOTIONS, ROM_NAMES, check_states, \
+    far_field_name, rom_method
 from eigenfoil.core.eigenmodes import blas_threads, count, eigenmodes
+from eigenfoil.core.flutter_case import default_u_bar, flutter_rom
 from eigenfoil.core.geometry import load_airfoil
 from eigenfoil.core.grid import make_ogrid
 from eigenfoil.core.reductors import arnoldi_prefix
-from eigenfoil.core.steady import solve_steady
+from eigenfoil.core.steady import ConvergenceError, solve_steady
 from eigenfoil.core.typical_section import PRESETS
 from eigenfoil.core.unsteady import frequency_response, linearise
 
@@ -42,9 +48,18 @@ N_MODEL = 161  # frequencies at which the model is drawn
 VG_RANGE = (0.02, 3.0)  # omega_bar range of the V-g sweep
 VG_POINTS = 240
 PREFETCH_STATES = 160  # largest Arnoldi-Ritz model built ahead in the background (the states slider's maximum)
-LOCUS_POINTS = 60  # reduced velocities of the explorer's root locus (run_case uses 200; the flutter point is bisected)
-VIEW_RADIUS = 2.2  # chords about mid-chord shown by the field meshes
-MODE_OFFSET = np.array([0.0, -5.0, 0.0])  # where the eigenmode surface sits in the scene (beside the Mach field)
+VIEW_RADIUS = 1.6  # chords about mid-chord shown by the Mach field and the O-grid (the near field)
+MODE_RADIUS = 1.1  # chords about mid-chord shown by the eigenmode surface
+MODE_OFFSET = np.array([3.0, 0.0, 0.0])  # where the eigenmode surface sits in the scene (right of the Mach field)
+#: What the page accepts (inclusive): the Mach numbers the steady solver converges for on the default airfoil
+#: (NACA 64A010, alpha 1 deg: 0.88 converges on 129x51 in 9 s, 0.9 does not), and the settings of the models.
+RANGES = {"mach": (0.05, 0.88), "alpha": (-5.0, 5.0), "shift_re": (-1.0, 2.0), "shift_im": (-0.5, 3.0),
+          "states": (MIN_STATES, PREFETCH_STATES), "modes": (1, 200), "corrections": (0, 6)}
+SHIFT_MODES = ("auto", "fixed")  # auto: tuned to the flutter frequency as by eigenfoil flutter (core.flutter_case)
+
+
+class Superseded(Exception):
+    """Raised from a progress callback when newer input made the computation pointless."""
 
 
 @dataclass(frozen=True)
@@ -58,7 +73,10 @@ class CaseSpec:
     radius: float = 10.0
     structure: str = "isogai-a"
     axis: float | None = None  # pitch axis and moment reference of the aerodynamic model; None: the elastic axis
-    far_field: str = EIGEN_FAR_FIELD  # of the linearised flow (core.conventions: the explorer shows spectra)
+    far_field: str = FAR_FIELDS[0]  # of the linearised flow: the default of eigenfoil flutter (core.conventions)
+
+    def __post_init__(self):
+        object.__setattr__(self, "far_field", far_field_name(self.far_field))
 
     @property
     def pitch_axis(self) -> float:
@@ -66,8 +84,9 @@ class CaseSpec:
         return section_for(self.structure).elastic_axis if self.axis is None else float(self.axis)
 
     def describe(self) -> str:
-        """One line: airfoil, Mach number, angle of attack (degrees) and grid size."""
-        return f"{self.airfoil} M = {self.mach:g}, alpha = {self.alpha:g} deg, {self.grid[0]}x{self.grid[1]}"
+        """One line: airfoil, Mach number, angle of attack (degrees), grid size and far field."""
+        return (f"{self.airfoil} M = {self.mach:g}, alpha = {self.alpha:g} deg, {self.grid[0]}x{self.grid[1]}, "
+                f"far field {self.far_field}")
 
 
 @dataclass(frozen=True)
@@ -75,10 +94,16 @@ class RomSpec:
     """What defines a reduced-order model of a case: cheap to change (an LU per new shift, then milliseconds)."""
 
     method: str = "arnoldi"
-    shift: complex = 0.5 + 0.5j
-    states: int = 40  # Arnoldi-Ritz, at least core.conventions.MIN_STATES
+    shift: complex = DEFAULT_SHIFT  # the fixed shift (the sliders); the tuning of ``auto`` starts from DEFAULT_SHIFT
+    states: int = DEFAULT_STATES  # Arnoldi-Ritz, at least core.conventions.MIN_STATES (the default of the CLI)
     modes: int = 40  # eigenmode model: the modes nearest the shift
     corrections: int = 3  # eigenmode model: static corrections Nc
+    auto: bool = True  # Arnoldi-Ritz: shift tuned to the flutter frequency (core.flutter_case.flutter_rom), as the CLI
+
+    @property
+    def tuned(self) -> bool:
+        """Whether this model's shift is tuned to the flutter frequency (Arnoldi-Ritz with ``auto``)."""
+        return self.method == "arnoldi" and self.auto
 
     def __post_init__(self):
         object.__setattr__(self, "method", rom_method(self.method))  # one spelling (aliases: eigenmode)
@@ -101,9 +126,15 @@ def section_for(name: str):
 
 
 class Analysis:
-    """The expensive part of a case and the caches that make model changes cheap. Thread-safe for reading."""
+    """The expensive part of a case and the caches that make model changes cheap. Thread-safe for reading.
 
-    def __init__(self, spec: CaseSpec, progress: Callable[[str, float], None] | None = None):
+    ``previous``: the Analysis on screen; when it has the same airfoil, grid and radius its grid is reused and Newton's
+    method starts from its flow (a warm start: a step of 0.01 in Mach number takes 2-3 Newton steps instead of the
+    cold start's continuation), falling back to a cold start if that does not converge. ``progress(stage,
+    fraction)`` may raise :class:`Superseded` to abandon the case."""
+
+    def __init__(self, spec: CaseSpec, progress: Callable[[str, float], None] | None = None,
+                 previous: "Analysis | None" = None):
         t0 = time.perf_counter()
         report = progress or (lambda stage, fraction: None)
         self.spec = spec
@@ -111,15 +142,29 @@ class Analysis:
         self.timings: dict[str, float] = {}
         with blas_threads(1):
             report("steady flow", 0.0)
-            foil = load_airfoil(spec.airfoil)
-            grid = make_ogrid(foil, spec.grid[0], spec.grid[1], spec.radius)
+            same_grid = previous is not None and (previous.spec.airfoil, previous.spec.grid, previous.spec.radius) \
+                == (spec.airfoil, spec.grid, spec.radius)
+            if same_grid:
+                grid = previous.grid
+            else:
+                foil = load_airfoil(spec.airfoil)
+                grid = make_ogrid(foil, spec.grid[0], spec.grid[1], spec.radius)
             m0 = min(0.6, spec.mach)
 
             def newton(step):
                 frac = 0.5 if spec.mach <= 0.6 else (step.mach - m0) / max(spec.mach - m0, 1e-9)
                 report(f"steady flow: Newton step {step.iteration}, M = {step.mach:.3f}", 0.4 * min(frac, 1.0))
 
-            self.steady = solve_steady(grid, spec.mach, spec.alpha, callback=newton)
+            self.steady, self.warm_start = None, False
+            if same_grid:
+                try:
+                    self.steady = solve_steady(grid, spec.mach, spec.alpha, callback=newton, disc=previous.steady.disc,
+                                               initial=previous.steady.U)
+                    self.warm_start = True
+                except ConvergenceError:
+                    pass
+            if self.steady is None:
+                self.steady = solve_steady(grid, spec.mach, spec.alpha, callback=newton)
             self.timings["steady"] = self.steady.seconds
             report("linearising", 0.4)
             self.axis = spec.pitch_axis
@@ -138,9 +183,35 @@ class Analysis:
         self._factors: dict[complex, Any] = {}
         self._spectra: dict[complex, Any] = {}
         self._arnoldi: dict[complex, Any] = {}  # shift -> the largest Arnoldi-Ritz model built there
+        self._tuned: dict[int, Any] = {}  # states -> (rom, aeroelastic model, locus, shifts) of flutter_rom
         self._lock = threading.Lock()
         self.timings["total"] = time.perf_counter() - t0
         report("ready", 1.0)
+
+    def tuned(self, states: int, progress: Callable[[str, float], None] | None = None):
+        """(rom, aeroelastic model, root locus, shifts) of the Arnoldi-Ritz model whose shift is tuned to the flutter
+        frequency: core.flutter_case.flutter_rom, the very search of ``eigenfoil flutter`` (first model about
+        DEFAULT_SHIFT, then 0.1 + j omega_f; the root locus on core.flutter_case.default_u_bar), cached per number of
+        states. ``progress`` as core.flutter_case's (stages 'rom', 'locus'); it may raise :class:`Superseded`."""
+        k = int(states)
+        with self._lock:
+            hit = self._tuned.get(k)
+        if hit is not None:
+            return hit
+        with blas_threads(1):
+            rom, model, loc, shifts, _ = flutter_rom(self.ops, self.section, k, "auto", default_u_bar(self.section),
+                                                     progress=progress)
+        with self._lock:
+            self._tuned[k] = (rom, model, loc, shifts)
+            big = self._arnoldi.get(rom.shift)
+            if big is None or rom.n_states > big.n_states:
+                self._arnoldi[rom.shift] = rom
+        return rom, model, loc, shifts
+
+    def cached_tuned(self, states: int):
+        """The tuned model of :meth:`tuned` if it is cached, else None."""
+        with self._lock:
+            return self._tuned.get(int(states))
 
     # -- caches -------------------------------------------------------------------------------------------------
     def factor(self, shift: complex):
@@ -215,12 +286,28 @@ class Analysis:
             big = self._arnoldi.get(complex(shift))
         return big is not None and (big.n_states >= k or bool(big.info.get("invariant")))
 
-    def build(self, rs: RomSpec, spectrum=None) -> "ModelView":
-        """The reduced-order model of these settings and its ModelView (timed; the root locus not yet computed)."""
+    def build(self, rs: RomSpec, spectrum=None, progress=None) -> "ModelView":
+        """The reduced-order model of these settings and its ModelView (timed). A tuned model (``rs.tuned``) comes
+        with its root locus and the shifts of the tuning (:meth:`tuned`, ``progress`` passed on); otherwise the root
+        locus is not yet computed."""
         t0 = time.perf_counter()
+        if rs.tuned:
+            rom, am, loc, shifts = self.tuned(rs.states, progress)
+            view = ModelView.make(self, replace(rs, shift=rom.shift), rom, time.perf_counter() - t0, aeroelastic=am)
+            view.locus, view.shifts = loc, shifts
+            return view
         model = self.rom(rs, spectrum)
         t_rom = time.perf_counter() - t0
         return ModelView.make(self, rs, model, t_rom)
+
+    def ready(self, rs: RomSpec) -> bool:
+        """Whether the model of these settings costs no solve (its pieces are cached): :meth:`build` is then
+        milliseconds and may run in a callback."""
+        if rs.tuned:
+            return self.cached_tuned(rs.states) is not None
+        if rs.method == "arnoldi":
+            return self.has_arnoldi(rs.shift, rs.states)
+        return self.cached_spectrum(rs.shift, rs.modes) is not None
 
     # -- scene data ---------------------------------------------------------------------------------------------
     @property
@@ -228,17 +315,17 @@ class Analysis:
         """The O-grid of the case's steady flow."""
         return self.steady.grid
 
-    def field_rings(self) -> int:
-        """Radial node rings shown by the field meshes (those within VIEW_RADIUS chords of mid-chord)."""
+    def field_rings(self, radius: float = VIEW_RADIUS) -> int:
+        """Radial node rings shown by the field meshes (those within ``radius`` chords of mid-chord)."""
         g = self.grid
         r = np.hypot(g.x - 0.5, g.y).max(axis=0)
-        return int(max(2, np.searchsorted(r, VIEW_RADIUS) + 1))
+        return int(max(2, np.searchsorted(r, radius) + 1))
 
 
 def u_bar_grid(section) -> np.ndarray:
-    """Reduced velocities of the explorer's root locus: LOCUS_POINTS from 0.5 to 4 sqrt(mu) (core.aeroelastic's
-    default search range; the flutter point is bisected to 1e-4 whatever the sampling)."""
-    return ae.u_bar_grid(section, points=LOCUS_POINTS)
+    """Reduced velocities of the explorer's root locus: those of ``eigenfoil flutter``
+    (core.flutter_case.default_u_bar, 0.5 to 4 sqrt(mu); the flutter point is bisected to 1e-4)."""
+    return default_u_bar(section)
 
 
 def vg_omegas() -> np.ndarray:
@@ -287,14 +374,16 @@ class ModelView:
     coupling_error: str | None = None
     locus: Any = None  # core.aeroelastic.RootLocus once computed
     locus_seconds: float = math.nan
+    shifts: tuple = ()  # the shifts of the tuning (tuned models: the last is model.shift)
     seconds: float = 0.0
     n_states: int = 0
 
     MAX_MODE_SHAPES = 24
 
     @classmethod
-    def make(cls, an: Analysis, rs: RomSpec, model, rom_seconds: float) -> "ModelView":
-        """Responses, errors against the direct solves, poles, mode shapes, V-g and coupled model of ``model``."""
+    def make(cls, an: Analysis, rs: RomSpec, model, rom_seconds: float, aeroelastic=None) -> "ModelView":
+        """Responses, errors against the direct solves, poles, mode shapes, V-g and coupled model of ``model``
+        (``aeroelastic``: the coupled model if already made)."""
         t0 = time.perf_counter()
         y = model.outputs(an.omega_model)
         yd_m = model.outputs(an.omega_direct)
@@ -322,9 +411,9 @@ class ModelView:
         fields = np.stack([sysm.grid_field(vecs[:, i]) for i in range(k)], axis=-1) if k else \
             np.zeros(an.grid.shape + (0,), complex)
         vg = ae.vg_from_rom(model, an.section, vg_omegas(), an.axis)
-        am, err_msg = None, None
+        am, err_msg = aeroelastic, None
         try:
-            am = ae.aeroelastic_model(model, an.section, an.axis)
+            am = am if am is not None else ae.aeroelastic_model(model, an.section, an.axis)
         except Exception as exc:  # e.g. a structure with hysteretic damping: V-g only
             err_msg = f"{type(exc).__name__}: {exc}"
         view = cls(rs, model, rom_seconds, y, yd_m, err, float(err.max()), poles, fields, R, label, vg, am, err_msg,

@@ -2,79 +2,71 @@
 
 The analysis behind the page is explorer/analysis.py (no viser: :class:`Analysis` computes a case once and
 :class:`ModelView` holds a reduced-order model and everything shown about it); the plots are explorer/figures.py,
-the meshes and colours explorer/scene.py (the same Mach colour scale as the Rerun recordings), the background worker
-explorer/background.py. This module is the viser server: scene, panel (sliders, plots, readouts) and callbacks.
-Units and conventions: docs/conventions.md.
+the meshes and colours explorer/scene.py (the same Mach colour scale as the Rerun recordings), the input checks
+explorer/inputs.py, the background worker explorer/background.py, the export explorer/export.py. This module is the
+viser server: scene, panel (sliders, plots, readouts) and callbacks. Units and conventions: docs/conventions.md.
 
-Concurrency. viser runs callbacks on a thread pool (two at once during a drag). Model rebuilds run in the callback
-that asked for them, serialised by a lock, and the latest request wins (a request that finds a newer one queued
-returns at once: the newer one does the work). Case recomputation (Mach number, angle, airfoil) and eigenmode
-spectra at a new shift (seconds) run on one background worker with a latest-wins slot per kind, so the page stays
-responsive; the GUI and the scene are shared by every open tab. Values from a client that are not numbers, or lie
-outside a slider's range, are refused before viser applies them (:meth:`Explorer._guard_updates`).
+Defaults are those of ``eigenfoil flutter``: far field core.conventions.FAR_FIELDS[0], Arnoldi-Ritz with
+DEFAULT_STATES states and the shift tuned to the flutter frequency ('auto', core.flutter_case.flutter_rom), the
+aerodynamics linearised about the elastic axis (so c_m is about it), the root locus on the same reduced velocities.
+
+Concurrency. viser runs callbacks on a thread pool. A change that costs no solve (u_bar, the number of states or
+modes once a larger model or the spectrum at that shift is cached) is done in the callback, serialised by a lock.
+Anything else (a new case, a new shift, the tuning of the shift, an eigenmode spectrum, a root locus) runs on one
+background worker with a latest-wins slot per kind, its progress in the page; a newer request supersedes a running
+one (its progress callback raises analysis.Superseded). The panel and the scene are shared by every open tab. The
+status line always names the case and model on screen, and what is being computed.
 """
 from __future__ import annotations
 
-import asyncio
-import json
 import logging
 import math
 import threading
 import time
-from dataclasses import asdict, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 from eigenfoil.core.aeroelastic import root_locus
-from eigenfoil.core.conventions import MIN_STATES, MOTIONS
+from eigenfoil.core.conventions import FAR_FIELDS, MOTIONS
 from eigenfoil.core.eigenmodes import blas_threads
-from eigenfoil.core.files import atomic_write
+from eigenfoil.core.geometry import load_airfoil
 from eigenfoil.core.steady import ConvergenceError
 
-from . import recording as R
+from . import export as _export
 from .analysis import (
     METHODS,
-    MODE_OFFSET,
     PREFETCH_STATES,
-    VIEW_RADIUS,
+    RANGES,
+    SHIFT_MODES,
     Analysis,
     CaseSpec,
     ModelView,
     RomSpec,
+    Superseded,
     branch_state,
     section_for,
     u_bar_grid,
 )
 from .background import LatestWins
-from .blueprint import case_blueprint
-from .figures import (
-    Figure,
-    eigenvalue_figure,
-    json_default,
-    locus_figure,
-    response_figure,
-)
-from .scene import (
-    airfoil_mesh,
-    airfoil_pose,
-    diverging_colours,
-    grid_mesh,
-    grid_segments,
-    mach_colours,
-    mach_gradient_css,
-    mach_range,
-    unlit_glb,
-)
+from .figures import Figure, cp_figure, eigenvalue_figure, locus_figure, response_figure
+from .inputs import Control, InputGuard
+from .scene_view import SceneMixin
 
 log = logging.getLogger("eigenfoil.explorer")
 
 REPO = Path(__file__).resolve().parents[1]
 
+#: Cameras (position, look_at, up): the top view frames the airfoil (about -0.5..1.5 chords), the oblique view
+#: shows the Mach field and the eigenmode surface beside it.
+TOP_VIEW = ((0.5, 0.0, 1.9), (0.5, 0.0, 0.0), (0.0, 1.0, 0.0))
+OBLIQUE_VIEW = ((1.9, -3.6, 2.6), (1.9, 0.0, 0.0), (0.0, 0.0, 1.0))
+SHIFT_LABELS = {"auto": "auto: tuned to the flutter frequency", "fixed": "fixed: the sliders"}
+EIGEN_LAYER_NOTE = ("The eigenmode model converges slowly on the absorbing layer (far field 'layer'): the layer's own "
+                    "modes crowd the origin, so the modes nearest the shift are mostly the layer's. Far field "
+                    "'local' is the one for eigenmodes (core.conventions).")
 
-# ----------------------------------------------------------------------------------------------------------------------
-# The viser app
-# ----------------------------------------------------------------------------------------------------------------------
 
 def blas_threads_1():
     """Single-threaded BLAS for the explorer's work (core.eigenmodes.blas_threads)."""
@@ -89,14 +81,14 @@ def _fmt(v, spec=".4g") -> str:
         return str(v)
 
 
-class Explorer:
+class Explorer(SceneMixin):
     """The viser server with its scene and panel over one case at a time (see the module docstring).
 
     ``analysis``: an :class:`Analysis` to show at once (else ``case`` is computed in the background).
     ``progress``: an extra callback(stage, fraction) for case computations (the command line prints it).
     """
 
-    FPS = 10.0  # animation frames per second (mode surface and airfoil)
+    FPS = 10.0  # animation frames per second (mode surface and airfoil), only while a browser is connected
     PHASE_STEPS = 24
 
     def __init__(self, case: CaseSpec | None = None, rom: RomSpec | None = None, *, host: str = "127.0.0.1",
@@ -114,31 +106,41 @@ class Explorer:
         self.vg_now: dict = {}
         self.readouts: dict[str, Any] = {}
         self.errors: list[str] = []  # problems shown to the user (not crashes)
-        self.refused: list[tuple[str, Any]] = []  # client values refused by the guard
+        self.refused: list[tuple[str, Any]] = []  # client values refused by the input checks
         self.status = "starting"
         self.case_error: str | None = None
         self.model_updates = 0
         self.last_update_seconds: dict[str, float] = {}
+        self.meshes: dict[str, Any] = {}
         self._phase = 0.0
-        self._mode_glb_cache = None
         self._req_lock = threading.Lock()
         self._compute_lock = threading.RLock()
         self._scene_lock = threading.Lock()
-        self._model_gen = 0
+        self._wanted_case: CaseSpec | None = None
+        self._wanted_rom: tuple | None = None
         self._ubar_gen = 0
         self._branch_chosen = False
+        self._quiet = False  # True while the server sets controls itself (no callbacks act on that)
+        self._airfoil_timer: threading.Timer | None = None
         self._stopped = threading.Event()
+        self._clients = threading.Event()  # set while a browser is connected: the animation runs only then
         self.worker = LatestWins()
 
         self.server = viser.ViserServer(host=host, port=port, label="eigenfoil explorer", verbose=verbose)
         self.host = host
         self.server.scene.set_up_direction("+z")
-        self.server.initial_camera.position = (0.5, -8.5, 6.5)  # from below the mode view, tilted: heights show
-        self.server.initial_camera.look_at = (0.5, -2.2, 0.0)
+        pos, look, up = TOP_VIEW
+        self.server.initial_camera.position, self.server.initial_camera.look_at = pos, look
+        try:
+            self.server.initial_camera.up = up
+        except AttributeError:  # older viser: the +z up direction of the scene
+            pass
+        self.server.on_client_connect(self._on_connect)
+        self.server.on_client_disconnect(lambda c: self._clients.set() if self.server.get_clients()
+                                         else self._clients.clear())
         self._animate_thread = threading.Thread(target=self._animate, name="explorer-animation", daemon=True)
         try:
             self._build_gui()
-            self._guard_updates()
             if analysis is not None:
                 self._install(analysis)
             else:
@@ -164,14 +166,38 @@ class Explorer:
     def stop(self):
         """Stop the background worker, the animation thread and the server."""
         self._stopped.set()
+        self._clients.set()  # wake the animation thread so that it sees the stop
         self.worker.stop()
         if self._animate_thread.is_alive():
             self._animate_thread.join(timeout=2)
         self.server.stop()
 
     def wait_idle(self, timeout: float = 60.0) -> bool:
-        """Wait until no background job (case, spectrum) is pending or running."""
-        return self.worker.wait_idle(timeout)
+        """Wait until no background job is pending or running and no refused box is still to be snapped back."""
+        t0 = time.monotonic()
+        while True:
+            left = timeout - (time.monotonic() - t0)
+            if not self.worker.wait_idle(max(left, 0.0)):
+                return False
+            timer = self._airfoil_timer
+            if not self.guard.pending() and (timer is None or not timer.is_alive()) and not self.worker.busy():
+                return True
+            if left <= 0:
+                return False
+            time.sleep(0.05)
+
+    def _on_connect(self, client):
+        self._clients.set()
+        self.set_view("top", client)
+
+    def set_view(self, which: str, client=None):
+        """Move the camera of one client (or of every client) to the top or the oblique view."""
+        pos, look, up = TOP_VIEW if which == "top" else OBLIQUE_VIEW
+        for c in ([client] if client is not None else list(self.server.get_clients().values())):
+            with c.atomic():
+                c.camera.up_direction = up
+                c.camera.position = pos
+                c.camera.look_at = look
 
     # -- panel ----------------------------------------------------------------------------------------------------
     def _build_gui(self):
@@ -181,145 +207,197 @@ class Explorer:
         self.status_md = gui.add_markdown("**Status:** starting")
         self.progress_bar = gui.add_progress_bar(0.0, animated=True, visible=False)
         with gui.add_folder("Case"):
-            self.airfoil_in = gui.add_text("Airfoil", c.airfoil)
-            self.mach_in = gui.add_slider("Mach number", 0.05, 0.9, 0.005, float(c.mach))
-            self.alpha_in = gui.add_slider("Angle of attack (deg)", -5.0, 5.0, 0.05, float(c.alpha))
+            self.airfoil_in = gui.add_text("Airfoil", c.airfoil, hint="NACA 4-digit (naca0012), naca64a010, "
+                                           "naca64a010-tr903 or a coordinate file")
+            lo, hi = RANGES["mach"]
+            self.mach_in = gui.add_slider("Mach number", lo, hi, 0.005, float(c.mach),
+                                          hint=f"{lo:g} to {hi:g}: where the steady solver converges")
+            lo, hi = RANGES["alpha"]
+            self.alpha_in = gui.add_slider("Angle of attack (deg)", lo, hi, 0.05, float(c.alpha))
+            self.far_field_in = gui.add_dropdown("Far field", FAR_FIELDS, initial_value=c.far_field,
+                                                 hint="layer: the absorbing layer (default of eigenfoil flutter); "
+                                                 "local: the paper's condition on the outer circle")
+            self.case_note = gui.add_markdown("")
         with gui.add_folder("Reduced-order model"):
             self.method_in = gui.add_dropdown("Method", tuple(METHODS.values()), initial_value=METHODS[r.method])
-            self.shift_re_in = gui.add_slider("Shift Re", -1.0, 2.0, 0.05, float(r.shift.real))
-            self.shift_im_in = gui.add_slider("Shift Im", -0.5, 3.0, 0.05, float(r.shift.imag))
-            self.states_in = gui.add_slider("States (Arnoldi)", MIN_STATES, PREFETCH_STATES, 1, int(r.states))
-            self.modes_in = gui.add_slider("Modes (eigenmode)", 1, 200, 1, int(r.modes))
-            self.corrections_in = gui.add_slider("Static corrections", 0, 6, 1, int(r.corrections))
+            self.shift_mode_in = gui.add_dropdown("Shift", tuple(SHIFT_LABELS[m] for m in SHIFT_MODES),
+                                                  initial_value=SHIFT_LABELS["auto" if r.auto else "fixed"],
+                                                  hint="auto: as eigenfoil flutter --shift auto (Arnoldi-Ritz)")
+            self.shift_re_in = gui.add_slider("Shift Re", *RANGES["shift_re"], 0.05, float(r.shift.real))
+            self.shift_im_in = gui.add_slider("Shift Im", *RANGES["shift_im"], 0.05, float(r.shift.imag))
+            self.states_in = gui.add_slider("States (Arnoldi)", *RANGES["states"], 1, int(r.states))
+            self.modes_in = gui.add_slider("Modes (eigenmode)", *RANGES["modes"], 1, int(r.modes))
+            self.corrections_in = gui.add_slider("Static corrections", *RANGES["corrections"], 1,
+                                                 int(r.corrections))
+            self.rom_note = gui.add_markdown("")
         with gui.add_folder("Flutter"):
             u_grid = u_bar_grid(section_for(self.case.structure))
             self.ubar_in = gui.add_slider("Reduced velocity u_bar", float(u_grid[0]), round(float(u_grid[-1]), 2),
                                           0.01, round(float(min(5.0, u_grid[-1])), 2))
             self.branch_in = gui.add_dropdown("Branch", ("branch 0", "branch 1"), initial_value="branch 0")
+            self.flutter_note = gui.add_markdown("")
             self.readout_md = gui.add_markdown("")
         with gui.add_folder("Plots"):
             self.motion_in = gui.add_dropdown("Response to", MOTIONS, initial_value="pitch")
             self.eig_plot = gui.add_plotly(Figure(data=[], layout={}), aspect=1.2)
             self.response_plot = gui.add_plotly(Figure(data=[], layout={}), aspect=1.2)
             self.locus_plot = gui.add_plotly(Figure(data=[], layout={}), aspect=1.2)
+            self.cp_plot = gui.add_plotly(Figure(data=[], layout={}), aspect=1.4)
         with gui.add_folder("Scene"):
+            self.top_btn = gui.add_button("Top view")
+            self.oblique_btn = gui.add_button("Oblique view")
             self.show_grid_in = gui.add_checkbox("O-grid", False)
             self.show_airfoil_in = gui.add_checkbox("Airfoil", True)
             self.show_mach_in = gui.add_checkbox("Mach field", True)
+            self.show_sonic_in = gui.add_checkbox("Sonic line and shocks", True)
             self.show_mode_in = gui.add_checkbox("Eigenmode surface", True)
             self.mode_in = gui.add_dropdown("Mode", ("mode 0",), initial_value="mode 0")
             self.animate_in = gui.add_checkbox("Animate in phase", True)
             self.amplitude_in = gui.add_slider("Amplitude", 0.0, 2.0, 0.05, 1.0)
+            self.scene_note = gui.add_markdown("")
             self.legend_html = gui.add_html("")
         self.export_btn = gui.add_button("Export meshes and recording")
         self.export_md = gui.add_markdown("")
 
-        # numeric inputs: the guard checks range and type of every client value for these
-        self._numeric = {h._impl.uuid: h for h in (self.mach_in, self.alpha_in, self.shift_re_in, self.shift_im_in,
-                                                   self.states_in, self.modes_in, self.corrections_in, self.ubar_in,
-                                                   self.amplitude_in)}
-        self._choices = {self.method_in._impl.uuid: self.method_in, self.branch_in._impl.uuid: self.branch_in,
-                         self.motion_in._impl.uuid: self.motion_in, self.mode_in._impl.uuid: self.mode_in}
-        self._last_good = {u: h.value for u, h in {**self._numeric, **self._choices}.items()}
+        why = {"mach": "where the steady solver converges for the default airfoil"}
+        controls = [Control(self.mach_in, *RANGES["mach"], False, self.case_note, why["mach"]),
+                    Control(self.alpha_in, *RANGES["alpha"], False, self.case_note),
+                    Control(self.shift_re_in, *RANGES["shift_re"], False, self.rom_note),
+                    Control(self.shift_im_in, *RANGES["shift_im"], False, self.rom_note),
+                    Control(self.states_in, *RANGES["states"], True, self.rom_note,
+                            "an Arnoldi-Ritz model needs at least one block of 6 states"),
+                    Control(self.modes_in, *RANGES["modes"], True, self.rom_note),
+                    Control(self.corrections_in, *RANGES["corrections"], True, self.rom_note),
+                    Control(self.ubar_in, self.ubar_in.min, self.ubar_in.max, False, self.flutter_note,
+                            "the range of the root locus"),
+                    Control(self.amplitude_in, 0.0, 2.0, False, self.scene_note)]
+        self.guard = InputGuard(self.server, controls, [self.method_in, self.shift_mode_in, self.branch_in,
+                                                        self.motion_in, self.mode_in, self.far_field_in],
+                                on_refused=lambda label, v, why: self.refused.append((label, v)))
 
-        for h in (self.mach_in, self.alpha_in):
+        for h in (self.mach_in, self.alpha_in, self.far_field_in):
             h.on_update(lambda e: self.submit_case())
-        self.airfoil_in.on_update(lambda e: self.submit_case())
-        for h in (self.method_in, self.shift_re_in, self.shift_im_in, self.states_in, self.modes_in,
-                  self.corrections_in):
+        self.airfoil_in.on_update(lambda e: self._on_airfoil(e))
+        for h in (self.method_in, self.shift_mode_in, self.states_in, self.modes_in, self.corrections_in):
             h.on_update(lambda e: self.request_model())
+        for h in (self.shift_re_in, self.shift_im_in):
+            h.on_update(lambda e: self._on_shift())
         self.ubar_in.on_update(lambda e: self.request_ubar())
         self.branch_in.on_update(lambda e: self._on_branch())
         self.motion_in.on_update(lambda e: self._update_response_plot())
         self.mode_in.on_update(lambda e: self._update_mode(force=True))
         self.amplitude_in.on_update(lambda e: self._update_mode(force=True))
         for h, name in ((self.show_grid_in, "grid"), (self.show_airfoil_in, "airfoil"),
-                        (self.show_mach_in, "mach"), (self.show_mode_in, "mode")):
+                        (self.show_mach_in, "mach"), (self.show_mode_in, "mode"), (self.show_sonic_in, "sonic")):
             h.on_update(lambda e, name=name, h=h: self._set_visible(name, h.value))
+        self.top_btn.on_click(lambda e: self.set_view("top", e.client))
+        self.oblique_btn.on_click(lambda e: self.set_view("oblique", e.client))
         self.export_btn.on_click(lambda e: self.export())
         self.scene_handles: dict[str, Any] = {}
 
-    def _guard_updates(self):
-        """Refuse client values that are not finite numbers inside a slider's range (or not one of a dropdown's
-        options) before viser casts and applies them; its own cast of a non-number would raise in the server."""
-        iface = self.server.gui._websock_interface
-        from viser import _messages
-
-        handlers = iface._incoming_handlers.get(_messages.GuiUpdateMessage, [])
-        originals = list(handlers)
-        guard_self = self
-
-        async def guarded(client_id, message):
-            if guard_self._check_client_update(message):
-                for cb in originals:
-                    res = cb(client_id, message)
-                    if asyncio.iscoroutine(res):
-                        await res
-
-        handlers[:] = [guarded]
-        self._guarded_handler = guarded
-
-    def _check_client_update(self, message) -> bool:
-        h = self._numeric.get(message.uuid)
-        if h is not None and "value" in message.updates:
-            v = message.updates["value"]
-            ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) \
-                and h.min - 1e-9 <= v <= h.max + 1e-9
-            if ok and isinstance(h.value, int) and float(v) != int(v):
-                ok = False
-            if not ok:
-                self.refused.append((h.label, v))
-                log.warning("refused %r for %s (range %g..%g)", v, h.label, h.min, h.max)
-                return False
-        h = self._choices.get(message.uuid)
-        if h is not None and "value" in message.updates and message.updates["value"] not in h.options:
-            self.refused.append((h.label, message.updates["value"]))
-            log.warning("refused %r for %s", message.updates["value"], h.label)
-            return False
-        return True
+    def _set_quietly(self, handle, value):
+        """Set a control from the server without its callbacks acting on it (they see self._quiet)."""
+        self._quiet = True
+        try:
+            handle.value = value
+        finally:
+            self._quiet = False
 
     # -- settings from the panel ----------------------------------------------------------------------------------
     def current_rom_spec(self) -> RomSpec:
-        """The RomSpec set on the panel (method, shift, states, modes, corrections)."""
+        """The RomSpec set on the panel (method, shift, states, modes, corrections, shift tuned or fixed)."""
         method = {v: k for k, v in METHODS.items()}[self.method_in.value]
+        auto = self.shift_mode_in.value == SHIFT_LABELS["auto"]
         return RomSpec(method, complex(round(self.shift_re_in.value, 10), round(self.shift_im_in.value, 10)),
-                       int(self.states_in.value), int(self.modes_in.value), int(self.corrections_in.value))
+                       int(self.states_in.value), int(self.modes_in.value), int(self.corrections_in.value), auto)
 
     def current_case_spec(self) -> CaseSpec:
-        """The current case with the airfoil, Mach number and angle of attack (degrees) set on the panel."""
+        """The current case with the airfoil, Mach number, angle of attack (degrees) and far field on the panel."""
         return replace(self.case, airfoil=self.airfoil_in.value.strip(), mach=float(self.mach_in.value),
-                       alpha=float(self.alpha_in.value))
+                       alpha=float(self.alpha_in.value), far_field=self.far_field_in.value)
+
+    def _show_case_controls(self, spec: CaseSpec):
+        """Put the case controls back to ``spec`` (the case on screen) without starting anything."""
+        for h, v in ((self.airfoil_in, spec.airfoil), (self.mach_in, float(spec.mach)),
+                     (self.alpha_in, float(spec.alpha)), (self.far_field_in, spec.far_field)):
+            self._set_quietly(h, v)
+
+    def _on_airfoil(self, event):
+        """Check the airfoil text once typing has paused (0.8 s; at once when set from the server)."""
+        if self._quiet:
+            return
+        if self._airfoil_timer is not None:
+            self._airfoil_timer.cancel()
+        if event.client is None:
+            self._check_airfoil()
+            return
+        self._airfoil_timer = threading.Timer(0.8, self._check_airfoil)
+        self._airfoil_timer.daemon = True
+        self._airfoil_timer.start()
+
+    def _check_airfoil(self):
+        text = self.airfoil_in.value.strip()
+        try:
+            load_airfoil(text)
+        except Exception as exc:  # AirfoilError, OSError, ValueError: the message says which
+            shown = self.analysis.spec.airfoil if self.analysis is not None else self.case.airfoil
+            self.case_note.content = (f"**Airfoil: {text!r} refused**, {' '.join(str(exc).split())}; kept "
+                                      f"{shown}.")
+            self.refused.append(("Airfoil", text))
+            self._set_quietly(self.airfoil_in, shown)
+            return
+        self.submit_case()
 
     # -- case (background) ----------------------------------------------------------------------------------------
     def submit_case(self):
         """Queue the panel's case on the background worker (latest wins), unless it is the one shown."""
+        if self._quiet:
+            return
         spec = self.current_case_spec()
         if self.analysis is not None and spec == self.analysis.spec:
+            self._wanted_case = None
             return
+        self.case_note.content = ""
+        self._wanted_case = spec
         self.progress_bar.value = 0.0
         self.progress_bar.visible = True
         self._set_status(f"queued: {spec.describe()}")
         self.worker.submit("case", lambda: self._compute_case(spec))
 
-    def _progress(self, stage: str, fraction: float):
+    def _progress(self, spec: CaseSpec, stage: str, fraction: float):
+        if self._wanted_case != spec:
+            raise Superseded(spec.describe())
         self.progress_bar.visible = fraction < 1.0
         self.progress_bar.value = float(min(max(100.0 * fraction, 0.0), 100.0))
-        self._set_status(f"computing: {stage}")
+        self._set_status(f"computing {spec.describe()}: {stage}")
         if self._extra_progress is not None:
             self._extra_progress(stage, fraction)
 
     def _compute_case(self, spec: CaseSpec):
+        if self._wanted_case != spec:
+            return
         self.progress_bar.visible = True
         try:
-            an = Analysis(spec, progress=self._progress)
-        except (ConvergenceError, ValueError, OSError) as exc:  # bad airfoil name, no convergence: say so, keep going
+            an = Analysis(spec, progress=lambda s, f: self._progress(spec, s, f), previous=self.analysis)
+        except Superseded:
+            return
+        except (ConvergenceError, ValueError, OSError) as exc:  # bad airfoil, no convergence: say so, snap back
             msg = " ".join(str(exc).split())
             self.case_error = msg
             self.errors.append(msg)
             self.progress_bar.visible = False
-            shown = f"; showing {self.analysis.spec.describe()}" if self.analysis is not None else ""
-            self._set_status(f"**case failed**: {msg}{shown}")
+            if self._wanted_case == spec:
+                self._wanted_case = None
+            self.case_note.content = f"**The case {spec.describe()} failed**: {msg}"
+            if self.analysis is not None:
+                self._show_case_controls(self.analysis.spec)
+                self._set_status(f"showing {self.analysis.spec.describe()} (the case asked for failed: see Case)")
+            else:
+                self._set_status(f"**case failed**: {msg}")
             return
+        if self._wanted_case != spec:
+            return
+        self._wanted_case = None
         self.case_error = None
         self._install(an)
 
@@ -327,65 +405,137 @@ class Explorer:
         with self._compute_lock:
             self.analysis = an
             self.case = an.spec
+            self.view = None
+            self._wanted_rom = None
             self._build_case_scene(an)
+            self.cp_plot.figure = cp_figure(an)
         self.progress_bar.visible = False
+        self.rom_note.content = EIGEN_LAYER_NOTE if (self.method_in.value == METHODS["eigen"]
+                                                     and an.spec.far_field == "layer") else ""
         self.request_model()
 
-    # -- model (synchronous in the callback, serialised, latest wins) --------------------------------------------
-    def request_model(self):
-        """Rebuild the model from the panel's settings, serialised; returns at once if a newer request is queued."""
-        with self._req_lock:
-            self._model_gen += 1
-            gen = self._model_gen
-        with self._compute_lock:
-            if gen != self._model_gen:
-                return  # a newer request is queued behind this one: it will do the work
-            self._rebuild_model()
+    # -- model ----------------------------------------------------------------------------------------------------
+    def _on_shift(self):
+        """A shift slider moved by the user: the shift is then fixed (the tuned one is shown on the sliders)."""
+        if self._quiet:
+            return
+        if self.shift_mode_in.value != SHIFT_LABELS["fixed"]:
+            self._set_quietly(self.shift_mode_in, SHIFT_LABELS["fixed"])
+        self.request_model()
 
-    def _rebuild_model(self):
+    def _model_key(self, an, rs: RomSpec) -> tuple:
+        """What identifies the model asked for (a tuned model does not depend on the shift sliders)."""
+        if rs.tuned:
+            return (id(an), "tuned", rs.states)
+        return (id(an), rs)
+
+    def request_model(self):
+        """Show the panel's model: at once if it costs no solve, else computed on the background worker."""
+        if self._quiet:
+            return
         an = self.analysis
         if an is None:
             return
-        t0 = time.perf_counter()
-        try:
-            rs = self.current_rom_spec()
-        except ValueError as exc:
-            self._set_status(f"**bad setting**: {exc}")
-            return
-        spectrum = None
-        if rs.method == "eigen":
-            spectrum = an.cached_spectrum(rs.shift, rs.modes)
-            if spectrum is None:
-                self._set_status(f"computing the {rs.modes} eigenmodes nearest the shift {rs.shift:.3g} ...")
-                self.worker.submit("spectrum", lambda: self._compute_spectrum(an, rs))
+        rs = self.current_rom_spec()
+        self.rom_note.content = EIGEN_LAYER_NOTE if rs.method == "eigen" and an.spec.far_field == "layer" else ""
+        key = self._model_key(an, rs)
+        with self._req_lock:
+            if key == self._wanted_rom:
                 return
+            self._wanted_rom = key
+        if an.ready(rs):
+            with self._compute_lock:
+                if self._wanted_rom != key:
+                    return
+                t0 = time.perf_counter()
+                self._show_view(an, an.build(rs))
+                self.last_update_seconds["model"] = time.perf_counter() - t0
+            return
+        self.progress_bar.value = 0.0
+        self.progress_bar.visible = True
+        self._set_status(self._status_text(f"computing the model: {self._describe_rom(rs)}"))
+        self.worker.submit("model", lambda: self._compute_model(an, rs, key))
+
+    def _describe_rom(self, rs: RomSpec) -> str:
+        if rs.tuned:
+            return f"Arnoldi-Ritz, {rs.states} states, shift tuned to the flutter frequency"
+        if rs.method == "arnoldi":
+            return f"Arnoldi-Ritz, {rs.states} states, shift {rs.shift:.3g}"
+        return f"{rs.modes} eigenmodes nearest {rs.shift:.3g} + {rs.corrections} corrections"
+
+    def _compute_model(self, an: Analysis, rs: RomSpec, key: tuple):
+        if self._wanted_rom != key or self.analysis is not an:
+            return
+        t0 = time.perf_counter()
+        passes = {"n": 0}
+
+        def progress(stage, fraction):
+            if self._wanted_rom != key or self.analysis is not an:
+                raise Superseded(str(key))
+            if stage == "rom" and fraction == 0.0:
+                passes["n"] += 1
+            what = {"rom": "Arnoldi-Ritz model", "locus": "root locus"}.get(stage, stage)
+            self.progress_bar.value = float(100.0 * min(max(fraction, 0.0), 1.0))
+            self._set_status(self._status_text(f"tuning the shift, pass {passes['n']}: {what} "
+                                               f"{100 * fraction:.0f}%"))
+
         try:
-            view = an.build(rs, spectrum)
+            view = an.build(rs, progress=progress)
+        except Superseded:
+            return
         except Exception as exc:  # a singular shift and the like: report, keep the previous model
             msg = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
             self.errors.append(msg)
             log.warning("model rebuild failed: %s", msg)
-            self._set_status(f"**model not built**: {msg}")
+            self.progress_bar.visible = False
+            self.rom_note.content = f"**The model was not built**: {msg}"
+            self._set_status(self._status_text("model not built (see Reduced-order model)"))
             return
+        with self._compute_lock:
+            if self._wanted_rom != key or self.analysis is not an:
+                return
+            self._show_view(an, view)
+            self.last_update_seconds["model_background"] = time.perf_counter() - t0
+
+    def _show_view(self, an: Analysis, view: ModelView):
+        """Put a model on screen: mode list, plots, readouts, mode surface; its root locus and larger models
+        follow in the background."""
         self.view = view
-        self.rom_spec = rs
+        self.rom_spec = view.spec
         self.model_updates += 1
+        self.progress_bar.visible = False
+        if view.spec.tuned:  # the sliders show the tuned shift
+            self._set_quietly(self.shift_re_in, float(view.model.shift.real))
+            self._set_quietly(self.shift_im_in, float(view.model.shift.imag))
         names = tuple(f"mode {i}: {lam.real:+.3f}{lam.imag:+.3f}j" for i, lam in
                       enumerate(view.poles[: view.mode_fields.shape[-1]])) or ("mode 0",)
         self.mode_in.options = names
         if self.mode_in.value not in names:
-            self.mode_in.value = names[0]
+            self._set_quietly(self.mode_in, names[0])
         self.eig_plot.figure = eigenvalue_figure(view)
         self._update_response_plot()
-        self._update_ubar_outputs()
+        if view.locus is not None:
+            self._locus_ready(view)
+        else:
+            self._update_ubar_outputs()
         self._update_mode(force=True)
-        self._set_status(f"ready: {an.spec.describe()}" + ("" if view.aeroelastic is None else
-                                                            "; root locus computing"))
-        self.last_update_seconds["model"] = time.perf_counter() - t0
-        if view.aeroelastic is not None:
+        self._set_status(self._status_text("ready" if view.locus is not None or view.aeroelastic is None else
+                                           "root locus computing"))
+        if view.locus is None and view.aeroelastic is not None:
             self.worker.submit("locus", lambda: self._compute_locus(an, view))
-        if rs.method == "arnoldi" and not an.has_arnoldi(rs.shift, PREFETCH_STATES):
+        rs = view.spec
+        if rs.method == "arnoldi" and not rs.tuned and not an.has_arnoldi(rs.shift, PREFETCH_STATES):
             self.worker.submit("prefetch", lambda: self._prefetch(an, rs.shift))
+
+    def _status_text(self, what: str) -> str:
+        an, view = self.analysis, self.view
+        shown = an.spec.describe() if an is not None else "nothing yet"
+        model = ""
+        if view is not None:
+            s = view.model.shift
+            model = (f"; {METHODS[view.spec.method]}, {view.n_states} states, shift {s.real:.4g}{s.imag:+.4g}j"
+                     + (" (tuned)" if view.spec.tuned else ""))
+        return f"{what}. On screen: {shown}{model}"
 
     def _prefetch(self, an: Analysis, shift: complex):
         """Build larger Arnoldi-Ritz models at the current shift in the background (doubling, up to the slider's
@@ -401,31 +551,40 @@ class Explorer:
         if k < PREFETCH_STATES:
             self.worker.submit("prefetch", lambda: self._prefetch(an, shift))
 
-    def _compute_spectrum(self, an: Analysis, rs: RomSpec):
-        t0 = time.perf_counter()
-        an.spectrum(rs.shift, rs.modes)
-        log.info("spectrum at %s: %.2f s", rs.shift, time.perf_counter() - t0)
-        self.request_model()
-
     def _compute_locus(self, an: Analysis, view: ModelView):
         """Root locus of the current model (background worker; dropped if a newer model replaced it)."""
         if self.view is not view:
             return
         t0 = time.perf_counter()
-        with blas_threads_1():
-            locus = root_locus(view.aeroelastic, u_bar_grid(an.section))
+
+        def progress(i, n):
+            if self.view is not view:
+                raise Superseded("locus")
+            self.progress_bar.visible = True
+            self.progress_bar.value = 100.0 * i / n
+
+        try:
+            with blas_threads_1():
+                locus = root_locus(view.aeroelastic, u_bar_grid(an.section), callback=progress)
+        except Superseded:
+            return
         dt = time.perf_counter() - t0
         with self._compute_lock:
             if self.view is not view:
                 return
             view.locus, view.locus_seconds = locus, dt
-            opts = tuple(f"branch {b}" for b in locus.structural_branches) or ("branch 0",)
-            self.branch_in.options = opts
-            want = f"branch {locus.flutter.branch}" if locus.flutter is not None else opts[0]
-            if self.branch_in.value not in opts or not self._branch_chosen:
-                self._set_branch(want)
-            self._update_ubar_outputs()
-            self._set_status(f"ready: {an.spec.describe()}")
+            self._locus_ready(view)
+            self.progress_bar.visible = False
+            self._set_status(self._status_text("ready"))
+
+    def _locus_ready(self, view: ModelView):
+        locus = view.locus
+        opts = tuple(f"branch {b}" for b in locus.structural_branches) or ("branch 0",)
+        self.branch_in.options = opts
+        want = f"branch {locus.flutter.branch}" if locus.flutter is not None else opts[0]
+        if self.branch_in.value not in opts or not self._branch_chosen:
+            self._set_branch(want)
+        self._update_ubar_outputs()
 
     def _set_branch(self, value: str):
         self._setting_branch = True
@@ -497,14 +656,22 @@ class Explorer:
             r["corrections"] = int(view.model.info["n_corrections"])
         self.readouts = r
         s = view.model.shift
+        r["shift_mode"] = "auto" if view.spec.tuned else "fixed"
+        r["far_field"] = an.spec.far_field
+        r["moment_axis"] = an.axis
+        tuned = (" (tuned to the flutter frequency from " + ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" for z in
+                                                                      view.shifts[:-1]) + ")") if view.spec.tuned \
+            and len(view.shifts) > 1 else ""
         lines = [
+            f"**Case**: {an.spec.describe()}; c_l and c_m per unit motion, pitch and c_m about the elastic axis "
+            f"x/c = {an.axis:g}",
             f"**Model**: {r['method']}, **{r['states']}** states, shift "
-            f"{s.real:.3g}{s.imag:+.3g}j, built in {r['build_ms']:.0f} ms; max error vs direct "
+            f"{s.real:.4g}{s.imag:+.4g}j{tuned}, built in {r['build_ms']:.0f} ms; max error vs direct "
             f"{_fmt(r['max_error'], '.2e')}",
-            f"**Flutter** (root locus): u_bar = {_fmt(r['flutter_u_bar'], '.4f')}, "
-            f"speed index {_fmt(r['flutter_speed_index'], '.4f')}, omega/omega_alpha "
-            f"{_fmt(r['flutter_frequency_ratio'], '.4f')}, omega_bar "
-            f"{_fmt(r['flutter_omega_bar'], '.4f')} ({r['flutter_message']})",
+            f"**Flutter** (root locus): u_bar = {_fmt(r['flutter_u_bar'], '.5f')}, "
+            f"speed index {_fmt(r['flutter_speed_index'], '.5f')}, omega/omega_alpha "
+            f"{_fmt(r['flutter_frequency_ratio'], '.5f')}, omega_bar "
+            f"{_fmt(r['flutter_omega_bar'], '.5f')} ({r['flutter_message']})",
             f"V-g check: u_bar = {_fmt(r['vg_u_bar'], '.4f')}, omega/omega_alpha {_fmt(r['vg_frequency_ratio'], '.4f')}",
             f"**At u_bar = {u:.2f}** (speed index {r['speed_index']:.4f}), branch "
             f"{r['branch'] if r['branch'] is not None else '-'}: damping "
@@ -513,199 +680,16 @@ class Explorer:
         ]
         self.readout_md.content = "\n\n".join(lines)
 
-    # -- scene ----------------------------------------------------------------------------------------------------
-    def _build_case_scene(self, an: Analysis):
-        sc = self.server.scene
-        g = an.grid
-        J = an.field_rings()
-        M = an.steady.node_mach[:, :J]
-        mlo, mhi = float(M.min()), float(M.max())
-        self.mach_range = (mlo, mhi)
-        top = mach_range(an.steady.max_mach)[1]  # the recordings' scale: blue 0, white sonic, red top
-        cols = mach_colours(M, top) / 255.0
-        mach_mesh = grid_mesh(g.x[:, :J], g.y[:, :J], np.full(M.shape, -0.01), cols)
-        self.meshes = {"mach": mach_mesh, "airfoil": airfoil_mesh(g, 0.005)}
-        with self._scene_lock:
-            h = self.scene_handles
-            h["mach"] = sc.add_glb("/mach", unlit_glb(mach_mesh), visible=self.show_mach_in.value)
-            h["airfoil"] = sc.add_glb("/airfoil", unlit_glb(self.meshes["airfoil"]),
-                                      visible=self.show_airfoil_in.value)
-            h["airfoil_ref"] = sc.add_glb("/mode_airfoil", unlit_glb(self.meshes["airfoil"]),
-                                          position=tuple(MODE_OFFSET), visible=self.show_mode_in.value)
-            h["grid"] = sc.add_line_segments("/grid", grid_segments(g), colors=(120, 120, 120), thickness=1.0, thickness_units="screen",
-                                             visible=self.show_grid_in.value)
-            h["mach_label"] = sc.add_label("/labels/mach", f"local Mach number, {an.spec.describe()}",
-                                           position=(0.5, VIEW_RADIUS + 0.2, 0.0))
-            h["mode_label"] = sc.add_label("/labels/mode", "eigenmode: height and colour = Re(mode e^(j phase))",
-                                           position=tuple(MODE_OFFSET + np.array([0.5, VIEW_RADIUS + 0.2, 0.0])))
-        ticks = np.linspace(0.0, top, 5)
-        self.legend_html.content = (
-            "<div style='font-size:11px'>Local Mach number (white: sonic, M = 1)"
-            f"<div style='height:12px;background:{mach_gradient_css(top)};margin:2px 0'></div>"
-            "<div style='display:flex;justify-content:space-between'>"
-            + "".join(f"<span>{t:.2f}</span>" for t in ticks) + "</div>"
-            f"<div>range on screen {mlo:.3f} to {mhi:.3f}; eigenmode colours: blue negative, red positive "
-            "real part</div></div>")
-
-    def _set_visible(self, name: str, visible: bool):
-        with self._scene_lock:
-            for key in ((name,) if name != "mode" else ("mode", "airfoil_ref")):
-                h = self.scene_handles.get(key)
-                if h is not None:
-                    h.visible = bool(visible)
-
-    def mode_mesh(self, phase: float = 0.0):
-        """The selected eigenmode as a trimesh surface at this phase: height and colour from Re(mode e^{j phase})."""
-        view, an = self.view, self.analysis
-        if view is None or view.mode_fields.shape[-1] == 0:
-            return None
-        try:
-            k = int(self.mode_in.value.split(":")[0].split()[-1])
-        except ValueError:
-            k = 0
-        k = min(k, view.mode_fields.shape[-1] - 1)
-        J = an.field_rings()
-        F = view.mode_fields[:, :J, k]
-        amax = float(np.abs(F).max()) or 1.0
-        re = np.real(F * np.exp(1j * phase)) / amax
-        z = 0.6 * float(self.amplitude_in.value) * re
-        cols = diverging_colours(re, 1.0) / 255.0
-        g = an.grid
-        return grid_mesh(g.x[:, :J] + MODE_OFFSET[0], g.y[:, :J] + MODE_OFFSET[1], z, cols)
-
-    def _update_mode(self, force: bool = False):
-        mesh = self.mode_mesh(self._phase)
-        if mesh is None:
-            return
-        data = unlit_glb(mesh)
-        with self._scene_lock:
-            self.meshes["mode"] = mesh
-            h = self.scene_handles.get("mode")
-            if h is None:
-                self.scene_handles["mode"] = self.server.scene.add_glb("/mode", data,
-                                                                       visible=self.show_mode_in.value)
-            else:
-                h.glb_data = data
-        self._update_airfoil()
-
-    def airfoil_motion(self, phase: float) -> tuple[float, float]:
-        """(h/c, alpha) of the airfoil at this phase: the eigenvector of the selected branch at the current u_bar
-        (scaled to 0.08 chord / 0.15 rad at most)."""
-        mode = self.vg_now.get("mode") if self.vg_now else None
-        if mode is None:
-            return 0.0, 0.0
-        amp = float(self.amplitude_in.value)
-        x = mode * np.exp(1j * phase)
-        scale = amp / max(abs(mode[0]) / 0.08, abs(mode[1]) / 0.15, 1e-12)
-        return float(scale * x[0].real), float(scale * x[1].real)
-
-    def _update_airfoil(self):
-        if self.analysis is None:
-            return
-        h, a = self.airfoil_motion(self._phase)
-        wxyz, pos = airfoil_pose(h, a, self.analysis.section.elastic_axis)
-        with self._scene_lock:
-            hd = self.scene_handles.get("airfoil")
-            if hd is not None:
-                hd.wxyz = wxyz
-                hd.position = pos
-
-    def _animate(self):
-        dt = 1.0 / self.FPS
-        while not self._stopped.wait(dt):
-            if not self.animate_in.value or self.view is None:
-                continue
-            self._phase = (self._phase + 2 * math.pi / self.PHASE_STEPS) % (2 * math.pi)
-            try:
-                if self.show_mode_in.value:
-                    self._update_mode()
-                else:
-                    self._update_airfoil()
-            except Exception:  # never let the animation thread die silently
-                log.exception("animation frame failed")
-
     def _set_status(self, text: str):
         self.status = text
         self.status_md.content = f"**Status:** {text}"
 
     # -- export ---------------------------------------------------------------------------------------------------
     def export(self, folder: Path | str | None = None) -> dict[str, Path]:
-        """Write the current meshes (GLB scene, PLY per mesh) and a recording of the current state into
-        ``folder`` (default recordings/). Returns the paths written."""
-        import trimesh  # optional dependency: only the export needs it
-
-        folder = Path(folder) if folder is not None else self.recordings
-        folder.mkdir(parents=True, exist_ok=True)
-        an, view = self.analysis, self.view
-        if an is None or view is None:
-            self.export_md.content = "nothing to export yet"
-            return {}
-        stem = (f"explore-{Path(an.spec.airfoil).stem}-M{an.spec.mach:g}-a{an.spec.alpha:g}-"
-                f"{view.spec.method}-{view.n_states}-{time.strftime('%Y%m%d-%H%M%S')}")
-        meshes = {k: v for k, v in self.meshes.items()}
-        mode = self.mode_mesh(0.0)
-        if mode is not None:
-            meshes["mode"] = mode
-        out: dict[str, Path] = {}
-        scene = trimesh.Scene()
-        for name, m in meshes.items():
-            scene.add_geometry(m, node_name=name, geom_name=name)
-        out["glb"] = atomic_write(folder / f"{stem}.glb", scene.export(file_type="glb"))
-        for name, m in meshes.items():
-            out[f"ply_{name}"] = atomic_write(folder / f"{stem}-{name}.ply", m.export(file_type="ply"))
-        out["state"] = atomic_write(folder / f"{stem}.json", json.dumps(self.state_dict(), indent=1,
-                                                                          default=json_default).encode())
-        rec = self._record(folder / f"{stem}.rrd")
-        if rec is not None:
-            out["recording"] = rec
-        self.export_md.content = "Exported to recordings/: " + ", ".join(p.name for p in out.values()) + (
-            "" if rec is not None else f" (no .rrd: {self.errors[-1] if self.errors else 'unknown error'})")
-        return out
-
-    def _record(self, path: Path) -> Path | None:
-        """A Rerun recording of the current state with explorer/recording.py (the entities of ``eigenfoil record``:
-        grid, steady flow, the current model's spectrum (eigenmode method) or Ritz values, responses direct vs the
-        current model, root locus, info). None, with the reason in self.errors, if it could not be written."""
-        an, view = self.analysis, self.view
-        try:
-            method = "eigenmode" if view.spec.method == "eigen" else view.spec.method  # the recording's entity name
-            with R.Recording(path, blueprint=case_blueprint(modes=[], has_locus=view.locus is not None,
-                                                            methods=("direct", method))) as rf:
-                rec = rf.rec
-                R.log_grid(rec, an.grid)
-                R.log_steady(rec, an.steady)
-                if view.spec.method == "eigen":
-                    sp = an.cached_spectrum(view.spec.shift, view.spec.modes)
-                    if sp is not None:
-                        R.log_spectrum(rec, sp)
-                w = an.omega_direct
-                resp = {"direct": {m: (an.y_direct[:, 0, k], an.y_direct[:, 1, k]) for k, m in enumerate(MOTIONS)},
-                        method: {m: (view.y_model_at_direct[:, 0, k], view.y_model_at_direct[:, 1, k])
-                                           for k, m in enumerate(MOTIONS)}}
-                R.log_response(rec, w, resp)
-                if view.locus is not None:
-                    R.log_locus(rec, view.locus)
-                params = {k: (f"{v.real:g}{v.imag:+g}j" if isinstance(v, complex) else str(v))
-                          for k, v in self.readouts.items()}
-                R.log_info(rec, R.info_markdown(f"eigenfoil explore: {an.spec.describe()}", params,
-                                                dict(an.timings, model=view.seconds)))
-                rf.commit()
-        except Exception as exc:
-            log.warning("recording failed: %s: %s", type(exc).__name__, exc)
-            self.errors.append(f"recording failed: {type(exc).__name__}: {exc}")
-            return None
-        return path if path.exists() else None
+        """Write the current meshes (GLB scene, PLY per mesh), the state (JSON) and a recording into ``folder``
+        (default recordings/): explorer/export.py. Returns the paths written."""
+        return _export.export(self, folder)
 
     def state_dict(self) -> dict:
-        """Case, model settings, readouts, u_bar, pitch c_l (direct and model) and poles: the exported JSON state."""
-        an, view = self.analysis, self.view
-        return {"case": {**asdict(an.spec), "grid": list(an.spec.grid)},
-                "rom": {**asdict(view.spec), "shift": [view.spec.shift.real, view.spec.shift.imag]},
-                "readouts": {k: ([v.real, v.imag] if isinstance(v, complex) else v)
-                             for k, v in self.readouts.items()},
-                "u_bar": float(self.ubar_in.value), "omega_direct": an.omega_direct,
-                "y_direct_pitch_cl": [[c.real, c.imag] for c in an.y_direct[:, 0, 1]],
-                "y_model_pitch_cl": [[c.real, c.imag] for c in view.y_model_at_direct[:, 0, 1]],
-                "poles": [[c.real, c.imag] for c in view.poles]}
-
-
+        """The exported JSON state (explorer/export.py)."""
+        return _export.state_dict(self)

@@ -12,7 +12,8 @@ from .analysis import OMEGA_MAX, Analysis, ModelView
 
 OUTPUTS = ("c_l", "c_m")  # the labels of core.conventions.OUTPUTS on the page
 
-__all__ = ["Figure", "json_default", "eigenvalue_figure", "response_figure", "locus_figure"]
+__all__ = ["Figure", "json_default", "eigenvalue_figure", "response_figure", "locus_figure", "cp_figure",
+           "critical_cp"]
 
 
 class Figure(dict):
@@ -38,9 +39,13 @@ def _clean(a) -> list:
 
 
 def _layout(title: str, xtitle: str, ytitle: str, **kw) -> dict:
-    lay = {"title": {"text": title, "font": {"size": 12}}, "margin": {"l": 48, "r": 8, "t": 28, "b": 36},
-           "xaxis": {"title": {"text": xtitle}}, "yaxis": {"title": {"text": ytitle}},
-           "legend": {"font": {"size": 9}, "orientation": "h", "y": -0.25}, "showlegend": True,
+    # the title may wrap (<br>); the legend sits below the x-axis title, clear of it
+    lay = {"title": {"text": title, "font": {"size": 11}, "x": 0.02, "xanchor": "left", "y": 0.98, "yanchor": "top"},
+           "margin": {"l": 52, "r": 12, "t": 44, "b": 40},
+           "xaxis": {"title": {"text": xtitle, "standoff": 4}, "automargin": True},
+           "yaxis": {"title": {"text": ytitle}, "automargin": True},
+           "legend": {"font": {"size": 9}, "orientation": "h", "x": 0, "xanchor": "left", "y": -0.2,
+                      "yanchor": "top"}, "showlegend": True,
            "paper_bgcolor": "white", "plot_bgcolor": "#f6f6f6", "font": {"size": 10}}
     lay.update(kw)
     return lay
@@ -80,17 +85,20 @@ def response_figure(an: Analysis, view: ModelView, motion: str = "pitch") -> Fig
             data.append({"type": "scatter", "mode": "lines", "name": f"{name} model",
                          "x": _clean(an.omega_model), "y": _clean(f(view.y_model[:, o, k])),
                          "line": {"color": colours[name]}})
-            data.append({"type": "scatter", "mode": "markers", "name": f"{name} direct", "showlegend": False,
+            first = o == 0 and part == "Re"  # one legend entry for the dots of every direct solve
+            data.append({"type": "scatter", "mode": "markers", "name": "direct solves (dots)" if first else
+                         f"{name} direct", "showlegend": first, "legendgroup": "direct",
                          "x": _clean(an.omega_direct), "y": _clean(f(an.y_direct[:, o, k])),
                          "marker": {"size": 5, "color": colours[name], "line": {"color": "black", "width": 1}}})
     data.append({"type": "scatter", "mode": "lines+markers", "name": "relative error (right axis)",
                  "x": _clean(an.omega_direct), "y": _clean(np.maximum(view.error, 1e-16)), "yaxis": "y2",
                  "line": {"color": "#d62728", "dash": "dash"}, "marker": {"size": 4}})
-    lay = _layout(f"Response to {motion} (pitch and c_m about x/c = {an.axis:g}): model lines, direct dots",
-                  "omega_bar = omega c / V", "coefficient per unit motion",
+    lay = _layout(f"Response to {motion}: model (lines), direct solves (dots)<br>pitch axis and c_m about "
+                  f"x/c = {an.axis:g} (the elastic axis)", "omega_bar = omega c / V", "coefficient per unit motion",
                   yaxis2={"type": "log", "overlaying": "y", "side": "right", "showgrid": False,
-                          "title": {"text": "error"}})
-    lay["margin"]["r"] = 40
+                          "dtick": 1, "exponentformat": "power", "tickfont": {"size": 9},
+                          "title": {"text": "relative error", "standoff": 2}})
+    lay["margin"]["r"] = 56
     return Figure(data=data, layout=lay)
 
 
@@ -122,7 +130,7 @@ def locus_figure(view: ModelView, u_bar: float, state: dict) -> Figure:
         re_max = float(np.nanmax(np.abs(ev[:, lo.structural_branches].real))) if lo.structural_branches.size else 1.0
         im_max = float(np.nanmax(np.abs(ev[:, lo.structural_branches].imag))) if lo.structural_branches.size else 1.0
         return Figure(data=data, layout=_layout(
-            "Root locus (27), structural units", "Re lambda_tau (damping)", "Im lambda_tau = omega / omega_alpha",
+            "Root locus of equation (27), structural units", "Re lambda_tau (damping)", "Im lambda_tau = omega / omega_alpha",
             xaxis={"title": {"text": "Re lambda_tau (damping)"}, "range": [-1.1 * re_max, 0.6 * re_max + 0.05]},
             yaxis={"title": {"text": "Im lambda_tau = omega / omega_alpha"}, "range": [-0.05, 1.15 * im_max]}))
     v = view.vg
@@ -131,8 +139,36 @@ def locus_figure(view: ModelView, u_bar: float, state: dict) -> Figure:
                      "x": _clean(v.branch_u_bar[b]), "y": _clean(v.branch_g[b])})
     data.append({"type": "scatter", "mode": "lines", "name": f"u_bar = {u_bar:.3g}", "x": [u_bar, u_bar],
                  "y": [-1.0, 0.5], "line": {"color": "#d62728"}})
-    title = "V-g (31) on the model: " + ("root locus computing" if view.aeroelastic is not None else
+    title = "V-g (equation 31) on the model: " + ("root locus computing" if view.aeroelastic is not None else
                                          "no root locus")
     return Figure(data=data, layout=_layout(title, "u_bar = V / (b omega_alpha)", "damping g",
                                             yaxis={"title": {"text": "damping g"}, "range": [-1.0, 0.5]}))
 
+
+
+def critical_cp(mach: float, gamma: float = 1.4) -> float:
+    """The critical pressure coefficient Cp* (isentropic, where the local Mach number is 1):
+    2/(gamma M^2) (((2 + (gamma - 1) M^2)/(gamma + 1))^(gamma/(gamma - 1)) - 1)."""
+    m2 = float(mach) ** 2
+    return 2.0 / (gamma * m2) * (((2.0 + (gamma - 1.0) * m2) / (gamma + 1.0)) ** (gamma / (gamma - 1.0)) - 1.0)
+
+
+def cp_figure(an: Analysis) -> Figure:
+    """-Cp(x/c) of the steady flow on the upper and lower surface, the critical -Cp* (sonic) line and the shocks."""
+    surf, flow = an.steady.surface, an.steady
+    data = []
+    for side, col in (("upper", "#d62728"), ("lower", "#1f77b4")):
+        x, cp, _ = surf.side(side)
+        data.append({"type": "scatter", "mode": "lines", "name": f"-Cp {side}", "x": _clean(x), "y": _clean(-cp),
+                     "line": {"color": col}})
+    cs = critical_cp(an.spec.mach)
+    data.append({"type": "scatter", "mode": "lines", "name": f"-Cp* = {-cs:.3f} (sonic)", "x": [0.0, 1.0],
+                 "y": [-cs, -cs], "line": {"color": "black", "dash": "dash", "width": 1}})
+    for s_ in flow.shocks:
+        x, cp, _ = surf.side(s_["surface"])
+        data.append({"type": "scatter", "mode": "markers", "name": f"shock {s_['surface']} x/c = {s_['x']:.3f}",
+                     "x": [s_["x"]], "y": [float(-np.interp(s_["x"], x, cp))],
+                     "marker": {"size": 9, "symbol": "diamond", "color": "#ff7f0e",
+                                "line": {"color": "black", "width": 1}}})
+    return Figure(data=data, layout=_layout(f"Surface pressure, M = {an.spec.mach:g}, alpha = {an.spec.alpha:g} deg",
+                                            "x/c", "-Cp"))

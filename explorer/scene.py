@@ -15,7 +15,7 @@ import numpy as np
 
 __all__ = ["mach_range", "mach_colours", "diverging_colours", "sequential_colours", "colormap", "srgb_to_linear",
            "mach_gradient_css", "grid_triangles", "grid_vertices", "grid_mesh", "airfoil_mesh", "unlit_glb",
-           "grid_segments", "airfoil_pose"]
+           "grid_segments", "airfoil_pose", "contour_segments", "wall_sides", "mach_legend_html"]
 
 # Colour scales (stated in the info panel and drawn as a colour bar)
 _BLUE, _WHITE, _RED = np.array([59, 76, 192.0]), np.array([242, 242, 242.0]), np.array([180, 4, 38.0])
@@ -188,3 +188,69 @@ def airfoil_pose(h: float, alpha: float, axis: float):
     py = -(s * axis)
     return _quat_z(th), (px, py - h, 0.0)
 
+
+
+def contour_segments(x, y, f, level: float, z: float = 0.0) -> np.ndarray:
+    """Line segments (N, 2, 3) of the contour f = level on an (ni, nj) structured patch (marching squares: on each
+    quadrilateral the crossings of its edges, found by linear interpolation, joined in pairs). The sonic line is
+    contour_segments(x, y, node_mach, 1.0)."""
+    x, y, f = (np.asarray(a, float) for a in (x, y, f))
+    P = np.stack([x, y], axis=-1)
+    corners = [(slice(None, -1), slice(None, -1)), (slice(1, None), slice(None, -1)),
+               (slice(1, None), slice(1, None)), (slice(None, -1), slice(1, None))]
+    fv = [f[c] - level for c in corners]
+    pv = [P[c] for c in corners]
+    pts, hit = [], []
+    for e in range(4):
+        f0, f1, p0, p1 = fv[e], fv[(e + 1) % 4], pv[e], pv[(e + 1) % 4]
+        cross = (f0 > 0) != (f1 > 0)
+        t = np.where(cross, f0 / np.where(cross, f0 - f1, 1.0), 0.0)
+        pts.append((p0 + t[..., None] * (p1 - p0)).reshape(-1, 2))
+        hit.append(cross.ravel())
+    pts, hit = np.stack(pts, axis=1), np.stack(hit, axis=1)  # (cells, 4, 2), (cells, 4)
+    n = hit.sum(axis=1)
+    segs = []
+    two = np.flatnonzero(n == 2)
+    if two.size:
+        order = np.argsort(~hit[two], axis=1, kind="stable")[:, :2]
+        segs.append(np.take_along_axis(pts[two], order[..., None], axis=1))
+    four = np.flatnonzero(n == 4)
+    if four.size:
+        segs += [pts[four][:, [0, 1]], pts[four][:, [2, 3]]]
+    if not segs:
+        return np.zeros((0, 2, 3), np.float32)
+    s2 = np.concatenate(segs)
+    return np.concatenate([s2, np.full(s2.shape[:2] + (1,), z)], axis=-1).astype(np.float32)
+
+
+def wall_sides(grid) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The airfoil surface from the grid's wall ring: {'upper': (x, y), 'lower': (x, y)}, x increasing."""
+    x, y = grid.x[:, 0], grid.y[:, 0]
+    ni = x.shape[0]
+    mid = (ni - 1) // 2
+    out = {}
+    for side, idx in (("upper", np.arange(0, mid + 1)), ("lower", np.arange(mid, ni))):
+        xs, ys = x[idx], y[idx]
+        if np.mean(ys) < 0 and side == "upper" or np.mean(ys) > 0 and side == "lower":
+            idx = np.arange(mid, ni) if side == "upper" else np.arange(0, mid + 1)
+            xs, ys = x[idx], y[idx]
+        o = np.argsort(xs)
+        out[side] = (xs[o], ys[o])
+    return out
+
+
+def mach_legend_html(top: float, lo: float, hi: float, shocks: int) -> str:
+    """The legend of the browser's Mach field: the colour bar from 0 to ``top`` (the recordings' scale, white at the
+    sonic value) with its ticks, the range on screen, and what the lines drawn mean."""
+    ticks = [t for t in np.arange(0.0, top + 1e-9, 0.2)]
+    labels = "".join(f"<span style='position:absolute;left:{100 * t / top:.1f}%;transform:translateX(-50%)'>"
+                     f"{t:.1f}</span>" for t in ticks)
+    return ("<div style='font-size:11px;line-height:1.3'>"
+            "<div><b>Local Mach number</b> (blue 0, white sonic M = 1, red supersonic)</div>"
+            f"<div style='height:12px;background:{mach_gradient_css(top)};margin:2px 6px'></div>"
+            f"<div style='position:relative;height:14px;margin:0 6px'>{labels}</div>"
+            f"<div>on screen: M = {lo:.3f} to {hi:.3f}</div>"
+            "<div>black line: sonic line (M = 1); " + (f"orange ticks: the {shocks} shock(s)" if shocks else
+                                                       "no shock") + "</div>"
+            "<div>eigenmode surface (right): height and colour Re(mode e<sup>j phase</sup>), blue negative, "
+            "red positive</div></div>")
