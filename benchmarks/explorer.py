@@ -1,17 +1,15 @@
-"""Latency of the explorer (explorer/app.py), server side: the time from a slider change to every update sent.
+"""Latency of the explorer (explorer/app.py), server side, in one run: the aims of issue 17.
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/explorer.py [--grid 129x51] [--repeat 3]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/explorer.py [--grid 129x51]
 
-A real viser server on 127.0.0.1 (no browser). Setting a handle's value runs its callbacks synchronously, exactly as
-a client's change does; the time until it returns covers the model rebuild, the response, error, eigenvalue and
-V-g evaluation, the three plotly figures, the readouts and the mode surface (all queued to the clients). The root
-locus of the new model (core.aeroelastic.root_locus on the explorer's LOCUS_POINTS reduced velocities, flutter
-bisected to 1e-4) runs on the background worker; "locus" is the time until it too has been sent.
+A real viser server on 127.0.0.1 (no browser), the default case (NACA 64A010, M 0.75, alpha 1 deg, Isogai A, the
+default far field FAR_FIELDS[0] and the default model: Arnoldi-Ritz, DEFAULT_STATES states, the shift tuned to the
+flutter frequency as by ``eigenfoil flutter``). Setting a handle's value runs its callbacks as a client's change does.
+"on screen" is the time until the callback returned with the change on screen (model, plots, readouts, mode
+surface queued to the clients), or, for work done in the background, until the new case or model is shown;
+"complete" adds what follows in the background (the root locus of a new model, the tuning of the shift).
 
-Rows: number of Arnoldi-Ritz states (20 to 100) at a shift where the explorer has already built (or prefetched in the
-background) a larger model, whose leading part is the smaller one; a new shift (one sparse LU and the Arnoldi build of
-40 states in the callback); then the reduced-velocity slider (eigenvalues of the coupled (k + 4) problem at that u_bar, root-locus marker, readouts,
-airfoil pose). Aims of issue 7: under 100 ms for a model change, under 20 ms for a reduced-velocity change.
+Aims: u_bar under 50 ms; states or modes under 300 ms; a new (fixed) shift under 2 s; a Mach step of 0.01 under 5 s.
 """
 from __future__ import annotations
 
@@ -20,13 +18,9 @@ import statistics
 import time
 
 
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--grid", default="129x51")
-    ap.add_argument("--airfoil", default="naca64a010")
-    ap.add_argument("--mach", type=float, default=0.75)
-    ap.add_argument("--alpha", type=float, default=1.0)
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
 
@@ -35,46 +29,95 @@ def main() -> None:
     from eigenfoil.explorer.analysis import Analysis, CaseSpec
     from eigenfoil.explorer.app import Explorer
 
+    def timed(set_value, shown):
+        """(seconds until on screen, seconds until complete) of one change."""
+        t = time.perf_counter()
+        set_value()
+        while not shown():
+            time.sleep(0.002)
+        t_screen = time.perf_counter() - t
+        ex.wait_idle(600)
+        return t_screen, time.perf_counter() - t
+
+    def row(name, pairs, aim):
+        s = [1e3 * p[0] for p in pairs]
+        c = [1e3 * p[1] for p in pairs]
+        print(f"{name:>28} {statistics.median(s):>12.1f} {statistics.median(c):>12.1f}   aim {aim}")
+
     with blas_threads(1):
         t0 = time.perf_counter()
-        an = Analysis(CaseSpec(args.airfoil, args.mach, args.alpha, parse_grid(args.grid)))
-        print(f"case {an.spec.describe()}: {an.ops.size} unknowns, analysis {time.perf_counter() - t0:.1f} s "
-              f"(steady {an.timings['steady']:.2f}, linearise {an.timings['linearise']:.2f}, "
-              f"{len(an.omega_direct)} direct solves {an.timings['direct']:.2f})")
+        an = Analysis(CaseSpec("naca64a010", 0.75, 1.0, parse_grid(args.grid)))
         ex = Explorer(analysis=an, port=8765, animate=False)
         try:
-            ex.wait_idle(600)
-            print(f"\n{'change':>22} {'to every update (ms)':>22} {'+ root locus (ms)':>18}   (median of {args.repeat})")
-            for k in (20, 40, 60, 80, 100):
-                sync, full = [], []
-                for r in range(args.repeat):
-                    ex.states_in.value = k - 1 if r % 2 else k + 1  # move away, then time the change to k
-                    ex.wait_idle(600)
-                    t = time.perf_counter()
-                    ex.states_in.value = k
-                    sync.append(time.perf_counter() - t)
-                    ex.wait_idle(600)
-                    full.append(time.perf_counter() - t)
-                print(f"{f'states -> {k}':>22} {1e3 * statistics.median(sync):>22.1f} "
-                      f"{1e3 * statistics.median(full):>18.1f}")
-            cold = []
-            for r in range(args.repeat):  # a new shift: one sparse LU of Q(s) and the Arnoldi build of 40 states
-                ex.states_in.value = 40
-                ex.wait_idle(600)
-                t = time.perf_counter()
-                ex.shift_re_in.value = round(0.55 + 0.05 * r, 2)
-                cold.append(time.perf_counter() - t)
-                ex.wait_idle(600)
-            print(f"{'new shift, 40 states':>22} {1e3 * statistics.median(cold):>22.1f} {'':>18}   "
-                  "(LU at the shift + Arnoldi build, then larger models are prefetched in the background)")
-            times = []
+            ex.wait_idle(900)
+            print(f"case {an.spec.describe()}: {an.ops.size} unknowns; analysis and tuned model "
+                  f"{time.perf_counter() - t0:.1f} s (steady {an.timings['steady']:.2f}, linearise "
+                  f"{an.timings['linearise']:.2f}, {len(an.omega_direct)} direct solves {an.timings['direct']:.2f})")
+            print(f"{'change':>28} {'on screen ms':>12} {'complete ms':>12}   (median of {args.repeat})")
+            pairs = []
             for i in range(20 * args.repeat):
-                u = 2.0 + 0.37 * i % 20
-                t = time.perf_counter()
-                ex.ubar_in.value = round(u, 2) if round(u, 2) != ex.ubar_in.value else round(u + 0.01, 2)
-                times.append(time.perf_counter() - t)
-            print(f"{'u_bar (40 states)':>22} {1e3 * statistics.median(times):>22.1f} {'-':>18}   "
-                  f"(max {1e3 * max(times):.1f} ms)")
+                u = round(2.0 + 0.37 * i % 20, 2)
+                u = u if u != ex.ubar_in.value else round(u + 0.01, 2)
+                pairs.append(timed(lambda: setattr(ex.ubar_in, "value", u), lambda: True))
+            row("u_bar", pairs, "< 50 ms")
+            # states: back to a number seen before (cached tuned model), or a new one whose model at the tuned shift is
+            # the leading part of the prefetched one (the tuned one then follows in the background)
+            ex.shift_mode_in.value = "fixed: the sliders"
+            ex.wait_idle(900)
+            pairs = []
+            for r in range(args.repeat):
+                k = 60 + 10 * r
+                n0 = ex.model_updates
+                pairs.append(timed(lambda: setattr(ex.states_in, "value", k), lambda: ex.model_updates > n0))
+            row("states (fixed shift)", pairs, "< 300 ms")
+            ex.shift_mode_in.value = "auto: tuned to the flutter frequency"
+            ex.wait_idle(900)
+            pairs = []
+            for r in range(args.repeat):
+                k = 121 if r % 2 else 80
+                ex.states_in.value = k
+                ex.wait_idle(900)
+                n0 = ex.model_updates
+                pairs.append(timed(lambda: setattr(ex.states_in, "value", 201 - k), lambda: ex.model_updates > n0))
+            row("states (tuned, seen before)", pairs, "< 300 ms")
+            ex.far_field_in.value = "local"  # the eigenmodes of the local far field (the layer's crowd the origin)
+            ex.wait_idle(900)
+            ex.method_in.value = "Eigenmodes + static corrections"
+            ex.modes_in.value = 60
+            ex.wait_idle(900)
+            pairs = []
+            for r in range(args.repeat):
+                n0 = ex.model_updates
+                m = 40 + 5 * r
+                pairs.append(timed(lambda: setattr(ex.modes_in, "value", m), lambda: ex.model_updates > n0))
+            row("modes (spectrum cached)", pairs, "< 300 ms")
+            ex.method_in.value = "Arnoldi-Ritz"
+            ex.far_field_in.value = "layer"
+            ex.wait_idle(900)
+            ex.states_in.value = 121
+            ex.wait_idle(900)
+            pairs = []
+            for r in range(args.repeat):
+                n0 = ex.model_updates
+                v = round(0.55 + 0.05 * r, 2)
+                pairs.append(timed(lambda: setattr(ex.shift_re_in, "value", v), lambda: ex.model_updates > n0))
+            row(f"new shift ({ex.view.n_states} states)", pairs, "< 2 s")
+            pairs = []
+            for r in range(args.repeat):
+                an0 = ex.analysis
+                m = round(0.75 + 0.01 * (r + 1), 3)
+                pairs.append(timed(lambda: setattr(ex.mach_in, "value", m),
+                                   lambda: ex.analysis is not an0 and ex.view is not None))
+            row("Mach + 0.01 (fixed shift)", pairs, "< 5 s")
+            ex.shift_mode_in.value = "auto: tuned to the flutter frequency"
+            ex.wait_idle(900)
+            pairs = []
+            for r in range(args.repeat):
+                an0 = ex.analysis
+                m = round(ex.analysis.spec.mach - 0.01, 3)
+                pairs.append(timed(lambda: setattr(ex.mach_in, "value", m),
+                                   lambda: ex.analysis is not an0 and ex.view is not None))
+            row("Mach - 0.01 (tuned shift)", pairs, "< 5 s")
         finally:
             ex.stop()
 

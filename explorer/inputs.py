@@ -42,22 +42,25 @@ if (!window.__eigenfoilGuard) { window.__eigenfoilGuard = true;
   const box = (t) => t && t.classList && t.classList.contains('mantine-NumberInput-input');
   const setv = (el, v) => { Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, 'value').set.call(el, v);
                             el.dispatchEvent(new Event('input', {bubbles: true})); };
-  const report = () => { for (const l of document.querySelectorAll('label')) {
-      if (l.textContent.trim() === 'REPORT') { const row = l.closest('.mantine-Flex-root') || l.parentElement;
-        const inp = row.parentElement.querySelector('input'); row.parentElement.style.display = 'none';
-        return inp; } } return null; };
+  const report = () => { const inp = Array.from(document.querySelectorAll('input')).find(
+      (i) => i.value.startsWith('SENTINEL')); if (!inp) return null; let el = inp;
+    for (let k = 0; k < 6 && el.parentElement; k++) { el = el.parentElement;
+      if (Array.from(el.querySelectorAll('label')).some((l) => l.textContent.trim() === 'REPORT')) {
+        el.style.display = 'none'; break; } } return inp; };
   setInterval(report, 500);
   document.addEventListener('input', (e) => { if (box(e.target)) e.target.dataset.raw = e.target.value; }, true);
   document.addEventListener('focusout', (e) => { const t = e.target; if (!box(t)) return;
     const raw = (t.dataset.raw || '').trim(); t.dataset.raw = '';
     if (t.value.trim() !== '' && Number.isFinite(Number(t.value.replace(/,/g, '')))) return;
     const row = t.closest('.mantine-Flex-root'); const thumb = row && row.querySelector('[role=slider]');
-    const lab = row && row.parentElement && row.parentElement.parentElement.querySelector('label');
+    let lab = null; let el = row;
+    for (let k = 0; el && k < 6; k++) { el = el.parentElement; if (!el) break; const ls = el.querySelectorAll('label');
+      if (ls.length === 1) { lab = ls[0]; break; } if (ls.length > 1) break; }
     if (thumb) setv(t, thumb.getAttribute('aria-valuenow'));
-    const inp = report(); if (inp && lab) setv(inp, lab.textContent.trim() + '|' + (raw || t.value) + '|' + Date.now());
+    const inp = report(); if (inp && lab) setv(inp, 'SENTINEL|' + lab.textContent.trim() + '|' + (raw || t.value) + '|' + Date.now());
   }, true);
 }
-""".replace("REPORT", REPORT_LABEL)
+""".replace("REPORT", REPORT_LABEL).replace("SENTINEL", "eigenfoil-report")
 
 
 @dataclass
@@ -101,7 +104,7 @@ class InputGuard:
         self._clamp: dict[str, tuple[float, float]] = {}  # uuid -> (bound, until)
         self._timers: dict[str, threading.Timer] = {}
         self._lock = threading.Lock()
-        self.report = server.gui.add_text(REPORT_LABEL, "")
+        self.report = server.gui.add_text(REPORT_LABEL, "eigenfoil-report")
         self.report.on_update(lambda e: self._on_report(self.report.value))
         server.gui.add_html(f"<img src='data:image/png;base64,' style='display:none' "
                             f"onerror=\"{_attr(CLIENT_SCRIPT)}\">")
@@ -183,6 +186,7 @@ class InputGuard:
             return bool(self._timers)
 
     def _on_report(self, text: str) -> None:
+        text = text.partition("|")[2]  # after the sentinel
         label, _, rest = text.partition("|")
         typed = rest.rpartition("|")[0] if "|" in rest else rest
         for c in self.controls.values():

@@ -1,15 +1,27 @@
 """The explorer in a real browser: headless Debian Chromium (/usr/bin/chromium, installed by .ci/run) driven by
-Playwright, never a downloaded browser. Loads the page, moves the reduced-velocity slider and the number-of-states
-slider through their number boxes, and checks that the server saw the new values, that the readouts in the page show
-the values the core API gives for those settings, and that the plots changed. Saves a screenshot to
-recordings/explorer-browser-test.png (the test artifact; also the README's screenshot).
+Playwright, never a downloaded browser.
 
-Skipped, with the reason, only where /usr/bin/chromium or the playwright package is missing.
+* Bad values typed into every numeric box (out of range above and below, not a number, text): the reason is shown in
+  the page, the box snaps back to the value on screen and the case and model on screen are unchanged.
+* The page's numbers against the command line's JSON for the same case (the independent reference:
+  ``eigenfoil flutter --json`` run as a separate process, the same grid): the default model (the shift tuned as by
+  ``--shift auto``, DEFAULT_STATES states, far field layer), after a change of states, of the shift (fixed), of u_bar
+  (the branch's eigenvalue against the CLI's ``--locus`` at that u_bar) and of the Mach number. Tolerance: 1e-4
+  relative on the speed index and frequency ratio (the readouts print 5 decimals; the computations are the same
+  functions, so they agree to rounding).
+* Screenshots of the default view and of a transonic case into docs/ (the README shows them).
+
+65 x 25 grid (the CLI's --grid 65x25). Skipped, with the reason, only where /usr/bin/chromium or the playwright package
+is missing.
 """
 from __future__ import annotations
 
+import json
 import os
+import re
 import socket
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -27,14 +39,15 @@ pytest.importorskip("viser")
 
 from playwright.sync_api import sync_playwright  # noqa: E402
 
-from eigenfoil.core import aeroelastic as ae  # noqa: E402
-from eigenfoil.core.eigenmodes import QuadraticPencil, blas_threads  # noqa: E402
-from eigenfoil.core.reductors import arnoldi_rom  # noqa: E402
-from eigenfoil.explorer.analysis import Analysis, CaseSpec, branch_state, u_bar_grid
-from eigenfoil.explorer.app import Explorer
+from eigenfoil.core.eigenmodes import blas_threads  # noqa: E402
+from eigenfoil.explorer.analysis import Analysis, CaseSpec  # noqa: E402
+from eigenfoil.explorer.app import Explorer  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-ARTIFACT = Path(os.environ.get("EIGENFOIL_ARTIFACTS", ROOT / "recordings")) / "explorer-browser-test.png"
+DOCS = ROOT / "docs"
+GRID = (65, 25)
+CASE = ["--airfoil", "naca64a010", "--alpha", "1", "--grid", f"{GRID[0]}x{GRID[1]}"]
+RTOL = 1e-4
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
@@ -45,13 +58,34 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def cli(*args) -> subprocess.Popen:
+    """``eigenfoil flutter --json`` for the case, started now (read with :func:`result`)."""
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    return subprocess.Popen([sys.executable, "-m", "eigenfoil.explorer", "flutter", "--json", *CASE, *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+
+
+def result(p: subprocess.Popen) -> dict:
+    out, err = p.communicate(timeout=300)
+    assert p.returncode == 0, err
+    return json.loads(out)
+
+
 @pytest.fixture(scope="module")
-def explorer():
+def references():
+    """The command line's answers, computed in separate processes while the page works."""
+    return {"default": cli("--mach", "0.75", "--locus"), "states": cli("--mach", "0.75", "--states", "40"),
+            "shift": cli("--mach", "0.75", "--states", "40", "--shift", "0.3,0.8"),
+            "mach": cli("--mach", "0.8", "--states", "40", "--shift", "0.3,0.8")}
+
+
+@pytest.fixture(scope="module")
+def explorer(references):
     with blas_threads(1):
-        an = Analysis(CaseSpec("naca64a010", 0.75, 1.0, (65, 25)))
+        an = Analysis(CaseSpec("naca64a010", 0.75, 1.0, GRID))
         ex = Explorer(analysis=an, port=free_port(), animate=True)
         try:
-            assert ex.wait_idle(60)
+            assert ex.wait_idle(120)
             yield ex
         finally:
             ex.stop()
@@ -99,64 +133,132 @@ def panel_text(page) -> str:
     return page.inner_text("body")
 
 
-def plot_svg(page, index: int) -> str:
-    return page.locator(".js-plotly-plot").nth(index).inner_html()
+def readout(page, name: str) -> float:
+    """A number of the page's flutter readout line ('speed index 1.08750')."""
+    m = re.search(rf"\*?\*?Flutter\*?\*? \(root locus\): .*?{name} ([-0-9.]+)", panel_text(page))
+    assert m, f"no {name} in the page"
+    return float(m.group(1))
 
 
-def api_model(ex, k):
-    an = ex.analysis
-    b, d = an.ops.inputs, an.ops.feedthrough
-    with blas_threads(1):
-        rom = arnoldi_rom(QuadraticPencil(an.ops.A0, an.ops.A1, an.ops.A2), b, k, shift=0.5 + 0.5j, T=an.ops.T0,
-                          T1=an.ops.T1, d=d)
-        am = ae.aeroelastic_model(rom, an.section, an.section.elastic_axis)
-        locus = ae.root_locus(am, u_bar_grid(an.section))
-    return rom, am, locus
+def check_flutter(page, ref: dict):
+    assert readout(page, "speed index") == pytest.approx(ref["speed_index"], rel=RTOL)
+    assert readout(page, "omega/omega_alpha") == pytest.approx(ref["frequency_ratio"], rel=RTOL)
 
 
-def test_page_sliders_and_readouts(explorer, page):
-    ex = explorer
-    pg = page
-    page.wait_for_selector(".js-plotly-plot", timeout=30000)
-    wait_for(lambda: pg.locator(".js-plotly-plot").count() >= 3, what="three plots")
-    svgs = [plot_svg(pg, i) for i in range(3)]
+def screenshot(page, name: str):
+    page.wait_for_timeout(800)
+    page.screenshot(path=str(DOCS / name))
+    assert (DOCS / name).stat().st_size > 20_000
 
-    # reduced velocity: the server sees the new value, the page shows the API's eigenvalue of the branch there
-    rom, am, locus = api_model(ex, 40)
-    set_number(pg, "Reduced velocity u_bar", 9.5)
-    wait_for(lambda: ex.ubar_in.value == 9.5, what="server u_bar = 9.5")
-    st = branch_state(am, locus, 9.5, locus.flutter.branch)
-    wait_for(lambda: "At u_bar = 9.50" in panel_text(pg), what="u_bar readout in the page")
-    text = panel_text(pg)
-    assert f"damping {st['damping']:.5f}" in text and f"omega/omega_alpha {st['frequency_ratio']:.5f}" in text
-    wait_for(lambda: plot_svg(pg, 2) != svgs[2], what="root-locus plot redrawn")
 
-    # number of states: the model is rebuilt; readouts, flutter point and plots follow the API's model
-    set_number(pg, "States (Arnoldi)", 24)
-    wait_for(lambda: ex.states_in.value == 24, what="server states = 24")
+# bad values per numeric box: above and below its range (a value inside it would be a legitimate choice), not a
+# number, text. The 1.5 and -1 of the issue where they are outside the range.
+BAD = {"Mach number": (1.5, -1), "Angle of attack (deg)": (7.5, -6), "Shift Re": (2.5, -1.5),
+       "Shift Im": (3.5, -1), "States (Arnoldi)": (1.5, -1), "Modes (eigenmode)": (1000, -1),
+       "Static corrections": (7, -1), "Reduced velocity u_bar": (100, -1), "Amplitude": (5, -1)}
+
+
+def test_bad_values_in_every_box(explorer, page):
+    ex, pg = explorer, page
+    an, view = ex.analysis, ex.view
+    for label, (hi, lo) in BAD.items():
+        handle = next(c.handle for c in ex.guard.controls.values() if c.handle.label == label)
+        shown = handle.value
+        for bad in (hi, lo, "nan", "text"):
+            n = len(ex.refused)
+            set_number(pg, label, bad)
+            wait_for(lambda: len(ex.refused) > n, 10, f"{label} = {bad!r} refused")
+            wait_for(lambda: f"{label}:" in panel_text(pg) and "refused" in panel_text(pg), 10,
+                     f"the reason for {label} = {bad!r} in the page")
+            text = panel_text(pg)
+            line = next(t for t in text.splitlines() if t.startswith(f"{label}:"))
+            assert f"kept {shown:g}" in line, line
+            if isinstance(bad, (int, float)):
+                assert "outside" in line
+            else:
+                assert "not a number" in line or "empty box" in line
+            wait_for(lambda: number_box(pg, label).input_value() not in ("", str(bad)) and
+                     float(number_box(pg, label).input_value()) == pytest.approx(shown, abs=handle.step / 2), 10,
+                     f"{label} box snapped back to {shown}")
+            assert handle.value == shown
     assert ex.wait_idle(60)
-    rom, am, locus = api_model(ex, 24)
-    assert ex.view.n_states == 24
-    np.testing.assert_allclose(ex.view.model.outputs([0.3]), rom.outputs([0.3]), rtol=1e-8)
-    u = locus.flutter.reduced_velocity
-    wait_for(lambda: "Arnoldi-Ritz, 24 states" in panel_text(pg), what="states readout in the page")
-    wait_for(lambda: f"u_bar = {u:.4f}" in panel_text(pg), what="flutter readout in the page")
-    wait_for(lambda: "Eigenvalues (24 states)" in plot_svg(pg, 0), what="eigenvalue plot redrawn")
-    assert plot_svg(pg, 1) != svgs[1]
-    st = branch_state(am, locus, 9.5, locus.flutter.branch)
-    wait_for(lambda: f"damping {st['damping']:.5f}" in panel_text(pg), what="branch readout for the new model")
+    assert ex.analysis is an and ex.view is view  # nothing ran: the case and model on screen are unchanged
+    assert not ex.errors
 
-    # a second tab shows the same state (the panel is shared by every client)
-    pg2 = pg.context.browser.new_page()  # a second tab (its own browser context)
+
+def test_page_numbers_match_the_command_line(explorer, page, references):
+    ex, pg = explorer, page
+    ref = result(references["default"])
+    assert ref["far_field"] == "layer" and ref["shift_mode"] == "auto" and ref["states"] == ex.view.n_states
+    wait_for(lambda: "speed index" in panel_text(pg), what="flutter readout")
+    check_flutter(pg, ref)
+    s = ex.view.model.shift
+    assert (s.real, s.imag) == pytest.approx(tuple(ref["shift"]), rel=1e-9)
+    assert "about the elastic axis x/c = -0.5" in panel_text(pg)
+    assert "far field layer" in panel_text(pg)
+    screenshot(pg, "explorer.png")
+
+    # u_bar: the branch's eigenvalue at a reduced velocity of the CLI's locus
+    k = 120
+    u = ref["u_bar"][k]
+    b = ref["branch"]
+    set_number(pg, "Reduced velocity u_bar", round(u, 2))
+    wait_for(lambda: f"At u_bar = {round(u, 2):.2f}" in panel_text(pg), what="u_bar readout")
+    assert ex.ubar_in.value == round(u, 2)
+    if abs(round(u, 2) - u) < 1e-12:
+        m = re.search(r"damping ([-0-9.]+), omega/omega_alpha ([-0-9.]+)", panel_text(pg).split("At u_bar")[1])
+        br = next(x for x in ref["branches"] if x["branch"] == b)
+        assert float(m.group(1)) == pytest.approx(br["re"][k], abs=2e-5)
+        assert float(m.group(2)) == pytest.approx(br["im"][k], abs=2e-5)
+
+    # states: 40, the shift still tuned
+    set_number(pg, "States (Arnoldi)", 40)
+    wait_for(lambda: "Arnoldi-Ritz, **40** states" in ex.readout_md.content or
+             "Arnoldi-Ritz, 40 states" in panel_text(pg), 120, "40 states in the page")
+    assert ex.wait_idle(180)
+    wait_for(lambda: ex.readouts.get("states") == 40 and ex.readouts.get("locus_ready"), 60, "locus of 40 states")
+    time.sleep(0.5)
+    check_flutter(pg, result(references["states"]))
+
+    # a fixed shift, typed into the shift boxes
+    set_number(pg, "Shift Re", 0.3)
+    set_number(pg, "Shift Im", 0.8)
+    assert ex.wait_idle(180)
+    wait_for(lambda: ex.view.model.shift == pytest.approx(0.3 + 0.8j) and ex.readouts.get("locus_ready"), 60,
+             "model at the fixed shift")
+    time.sleep(0.5)
+    assert "fixed" in ex.shift_mode_in.value
+    check_flutter(pg, result(references["shift"]))
+
+    # the eigenmode method: its settings reach the model (number of modes, corrections)
+    ex.far_field_in.value = "local"  # the layer's modes crowd the origin: the eigenmodes of the local far field
+    assert ex.wait_idle(180)
+    page_method = "Eigenmodes + static corrections"
+    ex.method_in.value = page_method
+    set_number(pg, "Modes (eigenmode)", 30)
+    assert ex.wait_idle(180)
+    wait_for(lambda: ex.view.spec.method == "eigen" and ex.view.model.info["n_modes"] == 30, 60, "30 modes")
+    ex.method_in.value = "Arnoldi-Ritz"
+    ex.far_field_in.value = "layer"
+    assert ex.wait_idle(180)
+
+    # a transonic Mach number, typed into the box
+    set_number(pg, "Mach number", 0.8)
+    wait_for(lambda: ex.analysis.spec.mach == 0.8, 120, "M = 0.8 on screen")
+    assert ex.wait_idle(180)
+    wait_for(lambda: ex.readouts.get("locus_ready") and "M = 0.8," in panel_text(pg), 60, "M = 0.8 readouts")
+    time.sleep(0.5)
+    check_flutter(pg, result(references["mach"]))
+    assert ex.analysis.steady.shocks and ex.sonic_segments.shape[0] > 0  # drawn: sonic line and shock ticks
+    screenshot(pg, "explorer-transonic.png")
+    assert not ex.errors
+
+
+def test_second_tab_shows_the_same_state(explorer, page):
+    pg2 = page.context.browser.new_page()
     try:
-        pg2.goto(ex.url)
-        wait_for(lambda: "Arnoldi-Ritz, 24 states" in panel_text(pg2), what="second tab shows 24 states")
-        assert number_box(pg2, "Reduced velocity u_bar").input_value() == "9.5"
+        pg2.goto(explorer.url)
+        wait_for(lambda: f"Arnoldi-Ritz, {explorer.view.n_states} states" in panel_text(pg2), what="second tab")
+        assert float(number_box(pg2, "Mach number").input_value()) == explorer.analysis.spec.mach
     finally:
         pg2.close()
-
-    time.sleep(0.5)
-    ARTIFACT.parent.mkdir(parents=True, exist_ok=True)
-    pg.screenshot(path=str(ARTIFACT))
-    assert ARTIFACT.stat().st_size > 10_000
-    assert not ex.errors and not ex.refused

@@ -28,12 +28,14 @@ pytest.importorskip("trimesh")
 from eigenfoil.core import aeroelastic as ae  # noqa: E402
 from eigenfoil.core.eigenmodes import QuadraticPencil, blas_threads, count, eigenmodes  # noqa: E402
 from eigenfoil.core.reductors import arnoldi_rom, eigenmode_rom  # noqa: E402
-from eigenfoil.explorer.analysis import METHODS, Analysis, CaseSpec, branch_state, u_bar_grid, vg_omegas
+from eigenfoil.explorer.analysis import METHODS, MODE_RADIUS, Analysis, CaseSpec, RomSpec, branch_state, u_bar_grid, vg_omegas
 from eigenfoil.explorer.app import Explorer
 from eigenfoil.explorer.viewer import listening_addresses
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE = CaseSpec("naca64a010", 0.75, 1.0, (65, 25))
+#: A fixed-shift model (the page's default is the tuned one of eigenfoil flutter, tests/test_browser.py checks it)
+ROM = RomSpec("arnoldi", 0.5 + 0.5j, 40, auto=False)
 
 
 def free_port() -> int:
@@ -55,7 +57,7 @@ def analysis():
 
 @pytest.fixture
 def explorer(analysis):
-    ex = Explorer(analysis=analysis, port=free_port(), animate=False)
+    ex = Explorer(analysis=analysis, rom=ROM, port=free_port(), animate=False)
     try:
         assert ex.wait_idle(60)
         yield ex
@@ -148,7 +150,7 @@ def test_initial_state_matches_the_api(explorer, analysis):
     # the response plot shows the model (pitch, Re c_l) and the direct solution
     fig = ex.response_plot.figure
     np.testing.assert_allclose(trace(fig, "Re c_l model")["y"], rom.outputs(w)[:, 0, 1].real, rtol=1e-8)
-    np.testing.assert_allclose(trace(fig, "Re c_l direct")["y"], analysis.y_direct[:, 0, 1].real, rtol=1e-12)
+    np.testing.assert_allclose(trace(fig, "direct solves (dots)")["y"], analysis.y_direct[:, 0, 1].real, rtol=1e-12)
     am, locus = api_flutter(analysis, rom)
     r = ex.readouts
     assert r["states"] == 40 and r["locus_ready"]
@@ -186,6 +188,7 @@ def test_shift_sliders(explorer, analysis):
     ex = explorer
     ex.shift_re_in.value = 0.3
     ex.shift_im_in.value = 0.8
+    assert ex.wait_idle(60)  # a new shift: LU and Arnoldi on the background worker
     assert ex.view.model.shift == pytest.approx(0.3 + 0.8j)
     rom = api_arnoldi(analysis, 40, 0.3 + 0.8j)
     np.testing.assert_allclose(ex.view.model.outputs([0.1, 1.0]), rom.outputs([0.1, 1.0]), rtol=1e-8)
@@ -282,12 +285,22 @@ def test_case_recompute_in_background_latest_wins(explorer, analysis):
     from eigenfoil.core.steady import solve_steady
 
     ref = solve_steady(ex.analysis.grid, 0.7, 1.0)
-    assert ex.analysis.steady.cl == pytest.approx(ref.cl, rel=1e-9)
+    # Newton started from the case on screen (warm start): the same flow to the solver's tolerance (1e-10 scaled
+    # residual), not to the last digit of a cold start
+    assert ex.analysis.warm_start
+    assert ex.analysis.steady.cl == pytest.approx(ref.cl, rel=1e-7)
     assert ex.mach_range[1] == pytest.approx(float(ref.node_mach[:, : ex.analysis.field_rings()].max()))
-    # a failed case (unknown airfoil) is reported and leaves the last good one in place
+    # an unknown airfoil is refused before anything runs, with its reason in the Case folder; the box snaps back
     ex.airfoil_in.value = "no-such-airfoil"
     assert ex.wait_idle(60)
-    assert ex.case_error and "case failed" in ex.status and ex.analysis.spec.mach == 0.7
+    assert "no-such-airfoil" in ex.case_note.content and "refused" in ex.case_note.content
+    assert ex.airfoil_in.value == "naca64a010" and ex.analysis.spec.mach == 0.7 and ex.refused[-1][0] == "Airfoil"
+    # a case that does not converge is reported in the page; the controls snap back to the case shown
+    ex.alpha_in.value = 5.0
+    ex.mach_in.value = 0.88
+    assert ex.wait_idle(120)
+    if ex.case_error:  # (on this grid it may converge: then it is shown)
+        assert "failed" in ex.case_note.content and ex.mach_in.value == ex.analysis.spec.mach
 
 
 def test_many_clients_and_rapid_changes(explorer, analysis, caplog):
@@ -345,14 +358,14 @@ def test_mode_selector(explorer, analysis):
     nu, W = np.linalg.eig(np.asarray(rom.E))
     lam = rom.shift + 1.0 / nu
     order = np.argsort(np.abs(lam - rom.shift))
-    J = analysis.field_rings()
+    J = analysis.field_rings(MODE_RADIUS)
     for k in (0, 3):
         ex.mode_in.value = ex.mode_in.options[k]
         ref = analysis.ops.system.grid_field(np.asarray(rom.basis) @ W[:, order[k]])[:, :J]
         assert ex.mode_in.value.startswith(f"mode {k}: {lam[order[k]].real:+.3f}")
-        z = ex.meshes["mode"].vertices[:, 2].reshape(ref.shape)  # 0.6 Re(F e^{j phase}) / max |F|
+        z = ex.meshes["mode"].vertices[:, 2].reshape(ref.shape)  # 0.25 Re(F e^{j phase}) / max |F|
         F = ex.view.mode_fields[:, :J, k]
-        np.testing.assert_allclose(z, 0.6 * np.real(F * np.exp(1j * ex._phase)) / np.abs(F).max(), atol=1e-12)
+        np.testing.assert_allclose(z, 0.25 * np.real(F * np.exp(1j * ex._phase)) / np.abs(F).max(), atol=1e-12)
         c = np.vdot(ref.ravel(), F.ravel()) / np.vdot(ref.ravel(), ref.ravel())  # same shape up to a complex factor
         assert np.abs(F - c * ref).max() < 1e-8 * np.abs(F).max()
 

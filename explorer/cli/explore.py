@@ -16,7 +16,7 @@ import signal
 import threading
 from typing import TextIO
 
-from eigenfoil.core.conventions import EIGEN_FAR_FIELD, MIN_STATES, ROM_ALIASES, ROM_METHODS
+from eigenfoil.core.conventions import DEFAULT_STATES, FAR_FIELDS, MIN_STATES, ROM_ALIASES, ROM_METHODS
 
 from .common import InputError, add_far_field_argument, airfoil, one_line, states_option
 
@@ -42,12 +42,15 @@ def add_parser(sub) -> None:
                    help="typical-section preset (default isogai-a: a = -2, x_alpha = 1.8, r_alpha^2 = 3.48, mu = 60)")
     p.add_argument("--grid", default="129x51", metavar="NIxNJ", help="O-grid nodes (default 129x51)")
     p.add_argument("--radius", type=float, default=10.0, metavar="R", help="outer radius in chords (default 10)")
-    add_far_field_argument(p, EIGEN_FAR_FIELD)
+    add_far_field_argument(p, FAR_FIELDS[0])
     p.add_argument("--method", default="arnoldi", choices=ROM_METHODS + tuple(ROM_ALIASES), metavar="arnoldi|eigen",
                    help="initial ROM method (eigenmode: the older spelling of eigen)")
-    p.add_argument("--states", type=int, default=40, metavar="K",
-                   help=f"initial Arnoldi-Ritz states, {MIN_STATES}..{MAX_EXPLORER_STATES} (default 40)")
-    p.add_argument("--shift", default="0.5,0.5", metavar="RE,IM", help="initial complex shift (default 0.5,0.5)")
+    p.add_argument("--states", type=int, default=DEFAULT_STATES, metavar="K",
+                   help=f"initial Arnoldi-Ritz states, {MIN_STATES}..{MAX_EXPLORER_STATES} (default {DEFAULT_STATES}, "
+                   "as eigenfoil flutter)")
+    p.add_argument("--shift", default="auto", metavar="RE,IM|auto",
+                   help="initial complex shift, or auto (default: tuned to the flutter frequency, as eigenfoil "
+                   "flutter)")
     p.add_argument("--host", default="127.0.0.1",
                    help="address to listen on (default 127.0.0.1; any other address is reachable by others: a "
                    "warning is printed)")
@@ -78,10 +81,11 @@ def _specs(args):
         raise InputError(one_line(exc)) from None
     if not 2 <= args.radius <= 1000:
         raise InputError(f"argument --radius: 2 <= R <= 1000 chords, got {args.radius:g}")
+    auto = args.shift == "auto"
     try:
-        re_s, im_s = (float(v) for v in args.shift.split(","))
+        re_s, im_s = (0.5, 0.5) if auto else (float(v) for v in args.shift.split(","))
     except ValueError:
-        raise InputError(f"argument --shift: expected RE,IM (two numbers), got {args.shift!r}") from None
+        raise InputError(f"argument --shift: expected RE,IM (two numbers) or auto, got {args.shift!r}") from None
     if not (0 < args.port < 65536):
         raise InputError(f"argument --port: 1..65535, got {args.port}")
     states = states_option(args.states)
@@ -89,7 +93,7 @@ def _specs(args):
         raise InputError(f"argument --states: at most {MAX_EXPLORER_STATES} (the explorer's slider range), got "
                          f"{states}")
     try:
-        rom = RomSpec(args.method, complex(re_s, im_s), states)
+        rom = RomSpec(args.method, complex(re_s, im_s), states, auto=auto)
     except ValueError as exc:
         raise InputError(f"{exc}") from None
     return CaseSpec(args.airfoil, float(args.mach), float(args.alpha), grid, float(args.radius), args.structure,
