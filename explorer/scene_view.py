@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import logging
 import math
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -169,6 +170,4 @@ class SceneMixin:
 
 def grid_segments_near(grid, rings: int) -> np.ndarray:
     """The O-grid lines of the first ``rings`` node rings (the near field shown)."""
-    from types import SimpleNamespace
-
     return grid_segments(SimpleNamespace(x=grid.x[:, :rings], y=grid.y[:, :rings]))
