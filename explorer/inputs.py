@@ -35,7 +35,8 @@ CLAMP_WINDOW = 1.0  # seconds after an out-of-range value in which the client's 
 REPORT_LABEL = "refused input"  # the hidden text control through which the page reports boxes left empty
 
 #: Runs once per page (an <img> whose load fails, in an HTML element): remembers what is typed into a number box
-#: and, when the box loses focus empty or holding a non-number, puts the slider's value (aria-valuenow) back and
+#: and, when the box loses focus empty or holding a non-number, shows the slider's value (aria-valuenow) again
+#: without sending it (a rounded copy would change the value) and
 #: reports "label|text" through the hidden REPORT_LABEL text control.
 CLIENT_SCRIPT = r"""
 if (!window.__eigenfoilGuard) { window.__eigenfoilGuard = true;
@@ -56,7 +57,8 @@ if (!window.__eigenfoilGuard) { window.__eigenfoilGuard = true;
     let lab = null; let el = row;
     for (let k = 0; el && k < 6; k++) { el = el.parentElement; if (!el) break; const ls = el.querySelectorAll('label');
       if (ls.length === 1) { lab = ls[0]; break; } if (ls.length > 1) break; }
-    if (thumb) setv(t, thumb.getAttribute('aria-valuenow'));
+    if (thumb) Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, 'value').set.call(
+      t, thumb.getAttribute('aria-valuenow'));
     const inp = report(); if (inp && lab) setv(inp, 'SENTINEL|' + lab.textContent.trim() + '|' + (raw || t.value) + '|' + Date.now());
   }, true);
 }
@@ -194,6 +196,7 @@ class InputGuard:
                 why = "an empty box" if not typed.strip() else f"{typed!r}, not a number"
                 c.note.content = f"**{label}: {why}, refused**; kept {_show(c.handle.value)}."
                 self.on_refused(label, typed, "not a number")
+                self.snap_back(c)
                 return
 
     def clear(self, note) -> None:
