@@ -137,20 +137,27 @@ def agreement(args):
 
 def boundary(args):
     """The 15-point boundaries, each computed twice in one run: every point from its finished neighbour (today's
-    default, core.flutter_boundary._chains) and every point from a cold start (the method before issue 18); the wall
-    times, their ratio and the largest relative difference of the rows."""
+    default, core.flutter_boundary._chains) and every point from a cold start on workers with Dask's own environment
+    (the method before issue 18); the wall times, their ratio and the largest relative difference of the rows.
+    --quick: NACA 64A010 only."""
+    import eigenfoil.core.flutter_boundary as fb
     from eigenfoil.core.flutter_boundary import dip, flutter_boundary
 
     OUT.mkdir(exist_ok=True)
-    for foil, alpha in (("naca64a010", 1.0), ("naca0012", 0.0)):
+    for foil, alpha in (("naca64a010", 1.0), ("naca0012", 0.0))[: 1 if args.quick else 2]:
         runs = {}
-        for label, neighbours in (("neighbour starts", True), ("cold starts", False)):
+        for label, neighbours, environ in (("neighbour starts", True, fb.WORKER_ENVIRON),
+                                           ("cold starts", False, {})):
             path = OUT / f"boundary_{foil}_a{alpha:g}_k{args.states}{'' if neighbours else '_cold'}.csv"
             if path.exists():  # always computed afresh: a rerun that skips points measures nothing
                 path.unlink()
+            saved, fb.WORKER_ENVIRON = fb.WORKER_ENVIRON, environ  # the cold run: Dask's worker environment as before
             t0 = time.perf_counter()
-            rows = flutter_boundary(foil, alpha, "0.5:0.85:15", states=args.states, path=path, workers=args.workers,
-                                    far_field=args.far_field, neighbours=neighbours)
+            try:
+                rows = flutter_boundary(foil, alpha, "0.5:0.85:15", states=args.states, path=path,
+                                        workers=args.workers, far_field=args.far_field, neighbours=neighbours)
+            finally:
+                fb.WORKER_ENVIRON = saved
             runs[label] = (time.perf_counter() - t0, rows, path)
         (w_new, rows, path), (w_old, cold, _) = runs["neighbour starts"], runs["cold starts"]
         split = {k: [float(r[k + "_seconds"]) for r in rows if r[k + "_seconds"]]
@@ -210,6 +217,7 @@ def main():
     p.add_argument("--grid", default="129x51")
     p.add_argument("--states", type=int, nargs="*", default=None)
     p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--quick", action="store_true", help="boundary: NACA 64A010 only")
     p.add_argument("--far-field", default=FAR_FIELDS[0], choices=FAR_FIELDS,
                    help="far field of the linearised flow (default: the absorbing layer)")
     p.add_argument("--json", default=None, metavar="FILE", help="radius: write its figures to FILE")

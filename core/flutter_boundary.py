@@ -54,6 +54,8 @@ __all__ = ["BoundarySpec", "COLUMNS", "CASE_COLUMNS", "compute_point", "read_row
 
 SCHEDULER_TIMEOUT = 5.0  # seconds to reach an existing scheduler (the whole error must come within 10 s)
 MAX_POINTS = 1000
+#: Changes to the environment Dask's nannies give the local workers (None removes a variable): see connect().
+WORKER_ENVIRON = {"MALLOC_TRIM_THRESHOLD_": None}
 
 CASE_COLUMNS = ("airfoil", "alpha", "grid", "radius", "far_field", "states", "shift", "structure", "u_max")
 RESULT_COLUMNS = ("mach", "status", "reduced_velocity", "speed_index", "frequency_ratio", "omega_bar", "branch",
@@ -346,7 +348,7 @@ def connect(scheduler: str | None, workers: int, n_tasks: int):
         # than 64 KiB to the system at once: the numpy temporaries of the linearisation and the Arnoldi build are
         # then page-faulted in afresh each time, and a boundary point took 2-3 times as long as in this process
         # (measured, 2026-12-17). glibc's own adaptive thresholds are kept instead.
-        with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+        with dask.config.set({f"distributed.nanny.pre-spawn-environ.{k}": v for k, v in WORKER_ENVIRON.items()}):
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                    silence_logs=logging.ERROR)
         client = Client(cluster, set_as_default=False)
