@@ -30,7 +30,7 @@ refine the g = 0 crossing with Brent's method on further evaluations.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.linalg as sla
@@ -48,7 +48,7 @@ from .unsteady import frequency_response
 
 __all__ = ["AeroelasticModel", "RootLocus", "FlutterPoint", "aeroelastic_model", "root_locus", "find_flutter",
            "vg_from_direct", "vg_from_rom", "rom_accuracy", "rom_error_near_flutter", "u_bar_grid", "default_u_hi",
-           "CHECK_FACTORS", "qhat_direct", "qhat_rom", "no_flutter_message", "AXIS_TOL"]
+           "CHECK_FACTORS", "qhat_direct", "qhat_rom", "no_flutter_message", "AXIS_TOL", "complete_locus"]
 
 #: How far (chords) the linearisation's pitch axis may be from the section's elastic axis.
 AXIS_TOL = 1e-9
@@ -230,6 +230,7 @@ class RootLocus:
     unstable_at_start: tuple = ()
     wind_off: np.ndarray = field(default=None, repr=False)
     ignored: tuple = ()
+    resume: tuple | None = field(default=None, repr=False)  # tracking state where a stop_at_flutter locus ended
 
     @property
     def message(self) -> str:
@@ -396,14 +397,18 @@ _JUMP = 1e-2
 
 
 def root_locus(model: AeroelasticModel, u_bar, tol: float = 1e-4, structural_only: bool = False,
-               callback=None) -> RootLocus:
+               callback=None, stop_at_flutter: bool = False) -> RootLocus:
     """Root locus of (27) at increasing reduced velocities u_bar (> 0), branches tracked continuously, and the flutter
     point: the lowest u_bar in [u_bar[0], u_bar[-1]] where a branch (only the structural ones if ``structural_only``)
     crosses into Re lam_tau >= 0 with 0 <= omega_bar <= model.omega_bar_max, bisected to ``tol`` in u_bar.
 
     Crossings at negative frequency (the lower half-plane of a complex-shift model), above omega_bar_max or that are
     discontinuous (two branches exchanging identity) are not flutter; they are listed in RootLocus.ignored.
-    callback(i, n): after each of the n - 1 tracked points (for a progress display)."""
+    callback(i, n): after each of the n - 1 tracked points (for a progress display).
+    stop_at_flutter: end the tracking at the sample after the flutter point (the RootLocus then holds the samples up
+    to there, ``searched`` still the whole range): the same flutter point at less cost, for sweeps that keep only it.
+    The crossings are examined interval by interval in increasing u_bar, so a crossing in a later interval can never
+    be lower than one bisected in an earlier one, and the answer is that of the whole locus."""
     u = np.asarray(u_bar, float).ravel()
     if u.size < 2 or not np.all(np.isfinite(u)) or np.any(u <= 0) or np.any(np.diff(u) <= 0):
         raise ValueError("u_bar needs >= 2 finite, positive, increasing values")
@@ -414,33 +419,63 @@ def root_locus(model: AeroelasticModel, u_bar, tol: float = 1e-4, structural_onl
     watch = np.arange(nstruct)
     ev = np.empty((u.size, state[1].size), complex)
     ev[0] = state[1]
-    ev[1:], _ = _track(model, state, u[1:], watch, callback=callback)
     cand = np.arange(nstruct) if structural_only else np.arange(ev.shape[1])
     # a branch already unstable at the first u_bar (a Ritz value far outside the model's range of validity, where
     # lam_tau = (u_bar/2) lam puts the wind-off frequencies at omega_bar = 2 omega_i / u_bar) is listed, and its
     # later crossings from Re < 0 to Re >= 0, after it has become stable, are crossings like any other
     unstable0 = tuple(int(b) for b in cand if ev[0, b].real >= 0.0)
     flutter, ignored = None, []
-    for u_lin, i, b in _crossings(u, ev, cand):
-        if flutter is not None and u[i] > flutter.reduced_velocity:
-            break  # crossings are sorted by their linear estimate; the bisection stays within [u_i, u_i+1]
-        us, ls, jump = _bisect(model, u[i], ev[i, b], u[i + 1], ev[i + 1, b], tol)
-        wb = 2.0 * ls.imag / us
-        why = None
-        if jump > _JUMP * (1.0 + abs(ls)):
-            why = "discontinuous (branches exchange identity)"
-        elif ls.imag < 0.0:
-            why = "negative frequency"
-        elif wb > model.omega_bar_max:
-            why = f"omega_bar = {wb:.3g} above the model's validity {model.omega_bar_max:g}"
-        if why is not None:
-            ignored.append({"u_bar": float(us), "branch": b, "omega_bar": float(wb), "reason": why})
-            continue
-        fp = _flutter_point(model, us, ls, b, flags[b])
-        if flutter is None or fp.reduced_velocity < flutter.reduced_velocity:
-            flutter = fp
-    return RootLocus(u, ev, flags, flutter, (float(u[0]), float(u[-1])), unstable0,
-                     model.section.wind_off_frequencies(), tuple(ignored))
+    # the whole locus at once, or in pieces of CHUNK samples, each searched for crossings before the next is tracked
+    step = CHUNK if stop_at_flutter else u.size - 1
+    done = 0
+    while done < u.size - 1 and flutter is None:
+        nxt = min(done + step, u.size - 1)
+        ev[done + 1:nxt + 1], state = _track(model, state, u[done + 1:nxt + 1], watch,
+                                             callback=None if callback is None else
+                                             (lambda i, n, d=done: callback(d + i, u.size - 1)))
+        seg = slice(done, nxt + 1)
+        for u_lin, i, b in _crossings(u[seg], ev[seg], cand):
+            i += done
+            if flutter is not None and u[i] > flutter.reduced_velocity:
+                break  # crossings are sorted by their linear estimate; the bisection stays within [u_i, u_i+1]
+            us, ls, jump = _bisect(model, u[i], ev[i, b], u[i + 1], ev[i + 1, b], tol)
+            wb = 2.0 * ls.imag / us
+            why = None
+            if jump > _JUMP * (1.0 + abs(ls)):
+                why = "discontinuous (branches exchange identity)"
+            elif ls.imag < 0.0:
+                why = "negative frequency"
+            elif wb > model.omega_bar_max:
+                why = f"omega_bar = {wb:.3g} above the model's validity {model.omega_bar_max:g}"
+            if why is not None:
+                ignored.append({"u_bar": float(us), "branch": b, "omega_bar": float(wb), "reason": why})
+                continue
+            fp = _flutter_point(model, us, ls, b, flags[b])
+            if flutter is None or fp.reduced_velocity < flutter.reduced_velocity:
+                flutter = fp
+        done = nxt
+    if callback is not None and done < u.size - 1:
+        callback(u.size - 1, u.size - 1)
+    return RootLocus(u[:done + 1], ev[:done + 1], flags, flutter, (float(u[0]), float(u[-1])), unstable0,
+                     model.section.wind_off_frequencies(), tuple(ignored), state if done < u.size - 1 else None)
+
+
+def complete_locus(model: AeroelasticModel, locus: RootLocus, u_bar) -> RootLocus:
+    """The whole root locus on ``u_bar`` from one that root_locus(..., stop_at_flutter=True) ended early: the
+    tracking goes on from where it stopped (the same branches as one root_locus over all of ``u_bar``; the flutter
+    point and the crossings examined are already final)."""
+    u = np.asarray(u_bar, float).ravel()
+    n = locus.u_bar.size
+    if locus.resume is None:
+        return locus
+    if u.size <= n or not np.array_equal(u[:n], locus.u_bar):
+        raise ValueError("u_bar must continue the locus's own reduced velocities")
+    rest, _ = _track(model, locus.resume, u[n:], np.arange(int(locus.branch_is_structural.sum())))
+    return replace(locus, u_bar=u, eigenvalues=np.concatenate([locus.eigenvalues, rest]), resume=None)
+
+
+#: Samples tracked between two searches for crossings when root_locus stops at the flutter point.
+CHUNK = 10
 
 
 def default_u_hi(section: TypicalSection) -> float:

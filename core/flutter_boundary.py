@@ -150,7 +150,7 @@ def _point(case: BoundarySpec, mach: float, start: NeighbourStart | None):
             u = u_bar_grid(case.section, case.u_hi, case.u_points)
             c = run_case(case.airfoil, mach, case.alpha, grid=tuple(case.grid), radius=case.radius,
                          section=case.section, states=case.states, shift=case.shift, u_bar=u,
-                         steady_options=opts, far_field=case.far_field, start=start)
+                         steady_options=opts, far_field=case.far_field, start=start, full_locus=False)
     except ConvergenceError as exc:
         row.update(status="no-convergence", message=" ".join(str(exc).split()),
                    newton_steps=str(len(exc.history)), total_seconds=_fmt(time.perf_counter() - t0))
@@ -178,7 +178,7 @@ def _point(case: BoundarySpec, mach: float, start: NeighbourStart | None):
                                               f"{ROM_ERROR_WARN:.0%}): use more states" if err > ROM_ERROR_WARN
                                               else ""),
                    total_seconds=_fmt(time.perf_counter() - t0))
-    return row, NeighbourStart.of(c)
+    return row, NeighbourStart.of(c, start)
 
 
 # ----------------------------------------------------------------------------------------------------------------------

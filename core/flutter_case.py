@@ -29,6 +29,7 @@ from .aeroelastic import (
     FlutterPoint,
     RootLocus,
     aeroelastic_model,
+    complete_locus,
     root_locus,
     u_bar_grid,
 )
@@ -54,30 +55,49 @@ AUTO_SHIFT_REAL = 0.1  # real part of the tuned shift (a small positive damping 
 AUTO_SHIFT_TOL = 0.02  # relative change of the flutter omega_bar that ends the tuning
 AUTO_SHIFT_PASSES = 4
 NEIGHBOUR_MACH = 0.05  # a NeighbourStart further than this in Mach number is not used
-NEIGHBOUR_STEPS = 10
-NEIGHBOUR_OMEGA = 0.3  # the first model about a neighbour's shift is kept if its flutter omega_bar is this close  # Newton steps allowed from a neighbour's steady flow before the cold start takes over
+NEIGHBOUR_STEPS = 10  # Newton steps allowed from a neighbour's steady flow before the cold start takes over
+NEIGHBOUR_OMEGA = 0.3  # the first model about a neighbour's shift is kept if its flutter omega_bar is this close
 
 
 @dataclass(frozen=True, eq=False)
 class NeighbourStart:
     """What a case passes to the next one of a sweep: its Mach number, its converged steady unknowns ``potential``
-    (core.steady.SteadyFlow.U) and the shift of its final model (``shift``; None when it found no flutter).
+    (core.steady.SteadyFlow.U), its flutter frequency ``omega`` (omega_bar; None without flutter) and ``previous``,
+    the (Mach number, omega) of the start it was itself given (for a linear prediction of the frequency).
 
     run_case(start=...) tries Newton's method from ``potential`` (at most NEIGHBOUR_STEPS steps, then the cold
-    start) and, with shift "auto", builds its first model about ``shift`` instead of DEFAULT_SHIFT (if that model
-    finds no flutter, or flutter further than NEIGHBOUR_OMEGA (relative) from the neighbour's frequency, the tuning
-    starts again from DEFAULT_SHIFT, as without a start). The answer is the same
-    as from a cold start to the tolerances of Newton's method (1e-10) and of the shift tuning (AUTO_SHIFT_TOL: the
-    tuned models agree with V-g to about 1e-5 in u_bar)."""
+    start) and, with shift "auto", builds its first model about AUTO_SHIFT_REAL + j omega_p instead of DEFAULT_SHIFT,
+    omega_p the frequency predicted at the new Mach number (:meth:`predicted_omega`). If that model finds no
+    flutter, or flutter further than NEIGHBOUR_OMEGA (relative) from omega_p, the tuning starts again from
+    DEFAULT_SHIFT, as without a start. The answer is the same as from a cold start to the tolerances of Newton's
+    method (1e-10) and of the shift tuning (AUTO_SHIFT_TOL)."""
 
     mach: float
     potential: np.ndarray = field(repr=False)
-    shift: complex | None = None
+    omega: float | None = None
+    previous: tuple | None = None
 
     @classmethod
-    def of(cls, case: FlutterCase) -> NeighbourStart:
-        """The start a finished case hands on."""
-        return cls(case.mach, case.steady.U, case.shifts[-1] if case.flutter is not None else None)
+    def of(cls, case: FlutterCase, start: NeighbourStart | None = None) -> NeighbourStart:
+        """The start a finished case hands on (``start``: the one it was given, if any)."""
+        prev = None
+        if start is not None and start.omega is not None and abs(start.mach - case.mach) <= NEIGHBOUR_MACH:
+            prev = (float(start.mach), float(start.omega))
+        omega = float(case.flutter.omega_bar) if case.flutter is not None else None
+        return cls(float(case.mach), case.steady.U, omega, prev)
+
+    def predicted_omega(self, mach: float) -> float | None:
+        """The flutter omega_bar expected at ``mach``: the linear extrapolation through ``previous`` and this start
+        when both are near and on one side (and the prediction stays within a factor of 2), else ``omega``."""
+        if self.omega is None:
+            return None
+        if self.previous is not None:
+            m0, w0 = self.previous
+            if (m0 - self.mach) * (self.mach - mach) > 0:  # previous, this, new: in one direction
+                w = self.omega + (self.omega - w0) * (mach - self.mach) / (self.mach - m0)
+                if 0.5 * self.omega <= w <= 2.0 * self.omega:
+                    return float(w)
+        return self.omega
 
 
 @dataclass(frozen=True, eq=False)
@@ -131,14 +151,16 @@ def _grid_shape(grid):
 def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float = 10.0, section="isogai-a",
              states: int = DEFAULT_STATES, shift="auto", u_bar=None, progress=None,
              structural_only: bool = False, steady_options: dict | None = None, grid_object=None,
-             far_field: str = FAR_FIELDS[0], start: NeighbourStart | None = None) -> FlutterCase:
+             far_field: str = FAR_FIELDS[0], start: NeighbourStart | None = None,
+             full_locus: bool = True) -> FlutterCase:
     """Run the aeroelastic chain for an airfoil (name, file or core.geometry.Airfoil) at Mach ``mach`` and ``alpha``
     degrees. section: preset name or TypicalSection; states: Arnoldi-Ritz model size; shift: its complex shift or
     "auto" (see the module docstring);
     u_bar: reduced velocities of the root locus (default core.aeroelastic.u_bar_grid); grid_object: an OGrid of this
     airfoil already built (then ``grid`` and ``radius`` are taken from it); far_field: one of FAR_FIELDS
     (core.conventions) for the linearised flow; start: a NeighbourStart from the previous case of a sweep (its
-    steady flow and tuned shift as the starting points; FlutterCase.steady_from says whether the steady flow used it).
+    steady flow and tuned shift as the starting points; FlutterCase.steady_from says whether the steady flow used it);
+    full_locus False: the root locus may end just above the flutter point (flutter_rom; for sweeps).
 
     Raises ValueError for bad input (before any heavy work) and core.steady.ConvergenceError when the steady flow
     does not converge."""
@@ -188,8 +210,10 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
     flow = stage("steady", steady)
     axis = sec.elastic_axis
     ops = stage("linearise", lambda: linearise(flow, axis, far_field=far_field))
-    first = start.shift if near and start.shift is not None else None
-    rom, model, loc, shifts, t_rom = flutter_rom(ops, sec, states, shift, u, structural_only, report, first=first)
+    w_p = start.predicted_omega(mach) if near else None
+    first = complex(AUTO_SHIFT_REAL, w_p) if w_p is not None and w_p > 0 else None
+    rom, model, loc, shifts, t_rom = flutter_rom(ops, sec, states, shift, u, structural_only, report, first=first,
+                                                 full_locus=full_locus)
     timings.update(t_rom)
     timings["total"] = time.perf_counter() - t_all
     return FlutterCase(getattr(foil, "name", str(airfoil)), float(mach), float(alpha), sec, flow, ops, rom, model, loc,
@@ -197,11 +221,13 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
 
 
 def flutter_rom(ops, section: TypicalSection, states: int, shift, u_bar, structural_only: bool = False,
-                progress=None, first=None):
+                progress=None, first=None, full_locus: bool = True):
     """Arnoldi-Ritz model of ``ops`` (pitch about the elastic axis), coupled section and root locus on ``u_bar``;
     ``shift`` a complex number or "auto" (tuned to the flutter point, module docstring); ``first``: with "auto", the
     shift of the first model (a neighbouring case's tuned shift; DEFAULT_SHIFT if None, or if the first model finds
-    no flutter or flutter far from the neighbour's frequency, see NeighbourStart). Returns
+    no flutter or flutter far from the neighbour's frequency, see NeighbourStart); full_locus: the returned locus
+    covers all of ``u_bar`` (else it may end just above the flutter point: core.aeroelastic.root_locus's
+    stop_at_flutter, the same flutter point). Returns
     (rom, model, locus, shifts, timings) with timings 'rom' and 'locus' (seconds, summed over the tuning passes)."""
     report = progress if progress is not None else (lambda stage, fraction: None)
     shift = check_shift_or_auto(shift)
@@ -220,7 +246,7 @@ def flutter_rom(ops, section: TypicalSection, states: int, shift, u_bar, structu
         t0 = time.perf_counter()
         model = aeroelastic_model(rom, section, axis)
         loc = root_locus(model, u_bar, structural_only=structural_only,
-                         callback=lambda i, n: report("locus", 0.95 * i / n))
+                         callback=lambda i, n: report("locus", 0.95 * i / n), stop_at_flutter=True)
         timings["locus"] += time.perf_counter() - t0
         report("locus", 1.0)
         return rom, model, loc
@@ -249,4 +275,8 @@ def flutter_rom(ops, section: TypicalSection, states: int, shift, u_bar, structu
         rom, model, loc = rom_n, model_n, loc_n
         if abs(loc.flutter.omega_bar - w_f) <= AUTO_SHIFT_TOL * w_f:
             break
+    if full_locus and loc.resume is not None:  # the tuning passes stopped at their flutter points
+        t0 = time.perf_counter()
+        loc = complete_locus(model, loc, u_bar)
+        timings["locus"] += time.perf_counter() - t0
     return rom, model, loc, tuple(complex(x) for x in shifts), timings

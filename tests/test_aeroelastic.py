@@ -25,7 +25,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-from eigenfoil.core.aeroelastic import (aeroelastic_model, find_flutter, qhat_rom, root_locus,  # noqa: E402
+from eigenfoil.core.aeroelastic import (aeroelastic_model, complete_locus, find_flutter, qhat_rom, root_locus,  # noqa: E402
                               vg_from_direct, vg_from_rom)
 from eigenfoil.core.flutter_boundary import BoundarySpec, COLUMNS, compute_point, parse_mach, read_rows, run_boundary  # noqa: E402
 from eigenfoil.core.flutter_case import run_case  # noqa: E402
@@ -126,6 +126,25 @@ def test_wind_off_limit_gives_the_structural_frequencies(theodorsen_case):
     np.testing.assert_allclose(pos, ISOGAI_WIND_OFF, atol=6e-5)
     assert np.max(np.abs(s.real)) < 1e-5
     assert loc.flutter is None and loc.message == "no flutter below u_bar = 3"
+
+
+def test_locus_stopped_at_flutter_and_completed_equals_the_whole_locus(theodorsen_case):
+    """root_locus(stop_at_flutter=True) tracks in pieces and stops after the flutter point; complete_locus goes on
+    from there. The reference is one root_locus over the whole range: the same flutter point and ignored crossings,
+    and the completed eigenvalues equal bit for bit (the same tracking steps)."""
+    c = theodorsen_case
+    u = np.linspace(0.5, 6.0, 120)
+    whole = root_locus(c.model, u)
+    part = root_locus(c.model, u, stop_at_flutter=True)
+    assert whole.flutter is not None and part.flutter is not None
+    assert part.u_bar.size < u.size and part.u_bar[-1] >= part.flutter.reduced_velocity
+    assert part.flutter.reduced_velocity == whole.flutter.reduced_velocity and part.ignored == whole.ignored
+    done = complete_locus(c.model, part, u)
+    assert done.resume is None and np.array_equal(done.u_bar, u)
+    assert np.array_equal(done.eigenvalues, whole.eigenvalues)
+    assert complete_locus(c.model, whole, u) is whole
+    with pytest.raises(ValueError, match="continue"):
+        complete_locus(c.model, part, u[1:])
 
 
 def test_no_flutter_below_the_search_range_and_model_checks(theodorsen_case):

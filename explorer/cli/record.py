@@ -456,7 +456,7 @@ def _record_boundary(args, stdout, stderr, out, bcase, machs, u_bar, region, sig
                     case = run_case(bcase.airfoil, m, bcase.alpha, grid=tuple(bcase.grid), radius=bcase.radius,
                                     section=bcase.section, states=bcase.states, shift=bcase.shift, u_bar=u_bar,
                                     progress=stage, steady_options=opts, far_field=bcase.far_field, start=start)
-                    start = NeighbourStart.of(case)
+                    start = NeighbourStart.of(case, start)
                 except ConvergenceError as exc:
                     start = None
                     case, point["status"], message = None, "no-convergence", one_line(exc)
