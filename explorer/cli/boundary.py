@@ -22,6 +22,7 @@ from .common import (
     MAX_RADIUS,
     InputError,
     add_far_field_argument,
+    add_plot_argument,
     add_rom_arguments,
     add_structure_arguments,
     airfoil,
@@ -29,8 +30,11 @@ from .common import (
     finite,
     isatty,
     one_line,
+    plain,
+    plot_path,
     rom_options,
     typical_section,
+    write_plot_file,
 )
 
 SCHEDULER_ENV = "EIGENFOIL_SCHEDULER"
@@ -64,6 +68,7 @@ def add_parser(sub) -> None:
                     "local worker processes)")
     bd.add_argument("--workers", type=int, default=None, metavar="N",
                     help="local worker processes (default min(2, CPUs)); 0 runs the points serially in this process")
+    add_plot_argument(bd, "the boundary: flutter speed index and frequency ratio against Mach number")
     bd.add_argument("--json", action="store_true", help="print the rows as one JSON object on stdout")
     bd.set_defaults(func=cmd_boundary)
 
@@ -102,6 +107,7 @@ def cmd_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
         raise InputError(f"argument -o: {out} is a directory")
     if not out.parent.is_dir():
         raise InputError(f"argument -o: the folder {out.parent} does not exist")
+    plot = plot_path(args)
     scheduler = args.scheduler or os.environ.get(SCHEDULER_ENV) or None
     case = BoundarySpec(foil, alpha, section, (ni, nj), radius, states, shift, u_max, max_iter=args.max_iter,
                         far_field=args.far_field)
@@ -127,6 +133,13 @@ def cmd_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
         if bar:
             bar.clear()
     d = dip(rows)
+    if plot is not None:
+        from eigenfoil.explorer.plot_files import boundary_plot
+
+        ni, nj = case.grid
+        write_plot_file(plot, boundary_plot(plain(rows), f"Flutter boundary: {foil.name}, alpha = {alpha:g} deg, "
+                                            f"{ni}x{nj}, far field {case.far_field}, structure {args.structure}, "
+                                            f"mu = {section.mu:g}"))
     return emit(args, stdout, {"file": str(out), "rows": rows,
                                "dip": None if d is None else {"mach": d[0], "speed_index": d[1]}},
                 lambda r: format_boundary(rows, d, out))

@@ -166,6 +166,34 @@ def finite(name: str, value: float) -> float:
     return value
 
 
+def add_plot_argument(p: argparse.ArgumentParser, what: str) -> None:
+    """``--plot FILE.html|FILE.svg``: a plot file of the result (explorer/plot_files.py)."""
+    p.add_argument("--plot", default=None, metavar="FILE.html|FILE.svg",
+                   help=f"also write a plot of {what}: .html (self-contained, plotly) or .svg; the folder must exist")
+
+
+def plot_path(args: argparse.Namespace):
+    """The checked path of --plot (None without it); InputError naming the problem, before any work."""
+    if getattr(args, "plot", None) is None:
+        return None
+    from eigenfoil.explorer.plot_files import check_plot_path
+
+    try:
+        return check_plot_path(args.plot)
+    except ValueError as exc:
+        raise InputError(f"argument --plot: {one_line(exc)}") from None
+
+
+def write_plot_file(path, plot) -> None:
+    """Write a plot file (atomically); InputError if it cannot be written."""
+    from eigenfoil.explorer.plot_files import write_plot
+
+    try:
+        write_plot(path, plot)
+    except OSError as exc:
+        raise InputError(f"argument --plot: cannot write {path}: {one_line(exc)}") from None
+
+
 def one_line(exc: BaseException) -> str:
     """An exception's message on one line (its class name if it has none)."""
     text = " ".join(str(exc).split())

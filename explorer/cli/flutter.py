@@ -23,16 +23,20 @@ from .common import (
     add_case_arguments,
     add_far_field_argument,
     add_rom_arguments,
+    add_plot_argument,
     add_structure_arguments,
     emit,
     flow_case,
     no_convergence,
     parse_omega,
+    plain,
+    plot_path,
     progress_line,
     rom_options,
     solve,
     structure_json,
     typical_section,
+    write_plot_file,
 )
 
 NAME = "flutter"
@@ -60,6 +64,8 @@ def add_parser(sub) -> None:
                     "log-spaced from 0.02 to 2)")
     fl.add_argument("--locus", action="store_true",
                     help="also print the root locus (the branches' eigenvalues against u_bar) or the V-g branches")
+    add_plot_argument(fl, "the root locus (--method rom): Re and Im of lam_tau of the structural branches against "
+                      "u_bar, the flutter point marked")
     fl.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     fl.set_defaults(func=cmd_flutter)
 
@@ -87,14 +93,33 @@ def cmd_flutter(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int
     omega = _vg_omega(args) if args.method == "vg" else None
     if args.method == "rom" and args.omega is not None:
         raise InputError("argument --omega: only with --method vg")
+    plot = plot_path(args)
+    if plot is not None and args.method != "rom":
+        raise InputError("argument --plot: the root locus plot needs --method rom")
     case = flow_case(args)
 
     with progress_line(args, stderr) as progress, blas_threads(1):
         if args.method == "rom":
-            result = _flutter_rom(case, section, states, shift, u_max, args.locus, progress)
+            result = _flutter_rom(case, section, states, shift, u_max, args.locus or plot is not None, progress)
         else:
             result = _flutter_vg(case, section, omega, args.locus, progress)
+    if plot is not None:
+        from eigenfoil.explorer.plot_files import locus_plot
+
+        result = plain(result)
+        write_plot_file(plot, locus_plot(result, locus_title(result)))
+        if not args.locus:
+            result.pop("u_bar"), result.pop("branches")
     return emit(args, stdout, result, format_flutter)
+
+
+def locus_title(r: dict) -> str:
+    """The title of the root-locus plot: the case, the model and the flutter point."""
+    ni, nj = r["grid"]
+    what = (f"flutter at u_bar {r['reduced_velocity']:.4f}, speed index {r['speed_index']:.4f}, "
+            f"omega/omega_alpha {r['frequency_ratio']:.4f}" if r["flutter"] else r["message"])
+    return (f"Root locus: {r['airfoil']} M = {r['mach']:g}, alpha = {r['alpha']:g} deg, {ni}x{nj}, far field "
+            f"{r['far_field']}; {r['states']} states, shift {r['shift'][0]:.3g}{r['shift'][1]:+.3g}j\n{what}")
 
 
 def _case_json(case, flow, section):
