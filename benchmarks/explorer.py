@@ -7,7 +7,10 @@ default far field FAR_FIELDS[0] and the default model: Arnoldi-Ritz, DEFAULT_STA
 flutter frequency as by ``eigenfoil flutter``). Setting a handle's value runs its callbacks as a client's change does.
 "on screen" is the time until the callback returned with the change on screen (model, plots, readouts, mode
 surface queued to the clients), or, for work done in the background, until the new case or model is shown;
-"complete" adds what follows in the background (the root locus of a new model, the tuning of the shift).
+"complete" adds what follows in the background (the root locus of a new model, the tuning of the shift, the direct
+reference response of a new case). With the shift tuned, a new case shows first the model about the previous case's
+tuned shift ("on screen"), then the tuned model and its flutter point ("its tuned flutter point", on screen at
+the first column's time).
 
 Aims: u_bar under 50 ms; states or modes under 300 ms; a new (fixed) shift under 2 s; a Mach step of 0.01 under 5 s.
 """
@@ -111,13 +114,16 @@ def main() -> None:
             row("Mach + 0.01 (fixed shift)", pairs, "< 5 s")
             ex.shift_mode_in.value = "auto: tuned to the flutter frequency"
             ex.wait_idle(900)
-            pairs = []
+            pairs, tuned = [], []
             for r in range(args.repeat):
                 an0 = ex.analysis
                 m = round(ex.analysis.spec.mach - 0.01, 3)
+                t = time.perf_counter()
                 pairs.append(timed(lambda: setattr(ex.mach_in, "value", m),
                                    lambda: ex.analysis is not an0 and ex.view is not None))
+                tuned.append((ex.last_tuned_at - t, pairs[-1][1]))
             row("Mach - 0.01 (tuned shift)", pairs, "< 5 s")
+            row("  its tuned flutter point", tuned, "(one pass from the previous case's shift)")
         finally:
             ex.stop()
 

@@ -23,17 +23,19 @@ from __future__ import annotations
 import math
 import threading
 import time
+import warnings
 from dataclasses import dataclass, replace
 from typing import Any, Callable
 
 import numpy as np
+import scipy.linalg as sla
 from eigenfoil.core import aeroelastic as ae
 from eigenfoil.core import airfoil_rom
 from eigenfoil.core.airfoil_rom import DEFAULT_SHIFT
 from eigenfoil.core.conventions import DEFAULT_STATES, FAR_FIELDS, MIN_STATES, MOTIONS, ROM_NAMES, check_states, \
     far_field_name, rom_method
 from eigenfoil.core.eigenmodes import blas_threads, count, eigenmodes
-from eigenfoil.core.flutter_case import default_u_bar, flutter_rom
+from eigenfoil.core.flutter_case import AUTO_SHIFT_REAL, NEIGHBOUR_MACH, default_u_bar, flutter_rom
 from eigenfoil.core.geometry import load_airfoil
 from eigenfoil.core.grid import make_ogrid
 from eigenfoil.core.reductors import arnoldi_prefix
@@ -131,10 +133,17 @@ class Analysis:
     ``previous``: the Analysis on screen; when it has the same airfoil, grid and radius its grid is reused and Newton's
     method starts from its flow (a warm start: a step of 0.01 in Mach number takes 2-3 Newton steps instead of the
     cold start's continuation), falling back to a cold start if that does not converge. ``progress(stage,
-    fraction)`` may raise :class:`Superseded` to abandon the case."""
+    fraction)`` may raise :class:`Superseded` to abandon the case. A ``previous`` case of the same airfoil, grid,
+    structure and far field within NEIGHBOUR_MACH in Mach number also hands on its tuned shifts: the tuning of
+    :meth:`tuned` starts from them (core.flutter_case.flutter_rom(first=...), as a boundary point starts from its
+    neighbour's), normally one pass instead of two or three.
+
+    ``defer_direct``: leave the direct reference response (N_DIRECT sparse LUs, the largest part of a case) to
+    :meth:`direct_response`, so that the explorer shows the new case's model first (``y_direct`` is None until
+    then and the models' errors against it are NaN)."""
 
     def __init__(self, spec: CaseSpec, progress: Callable[[str, float], None] | None = None,
-                 previous: "Analysis | None" = None):
+                 previous: "Analysis | None" = None, defer_direct: bool = False):
         t0 = time.perf_counter()
         report = progress or (lambda stage, fraction: None)
         self.spec = spec
@@ -174,12 +183,17 @@ class Analysis:
             self.pencil = ops.pencil
             self.omega_direct = np.linspace(0.0, OMEGA_MAX, N_DIRECT)
             self.omega_model = np.linspace(0.0, OMEGA_MAX, N_MODEL)
-            t1 = time.perf_counter()
-            fr = frequency_response(ops, self.omega_direct,
-                                    progress=lambda k, n: report(f"direct response {k}/{n}", 0.5 + 0.45 * k / n))
-            self.timings["direct"] = time.perf_counter() - t1
-            # (F, outputs [c_l, c_m], inputs [plunge, pitch])
-            self.y_direct = np.stack([np.stack([fr[m].cl, fr[m].cm], axis=1) for m in MOTIONS], axis=2)
+        self.y_direct: np.ndarray | None = None  # (F, outputs [c_l, c_m], inputs [plunge, pitch])
+        self._direct_lock = threading.Lock()
+        if not defer_direct:
+            self.direct_response(lambda k, n: report(f"direct response {k}/{n}", 0.5 + 0.45 * k / n))
+        self._first: dict[int, complex] = {}  # states -> the tuned shift of the previous case (first model here)
+        if previous is not None and (previous.spec.airfoil, previous.spec.grid, previous.spec.radius,
+                                     previous.spec.structure, previous.spec.far_field, previous.axis) == \
+                (spec.airfoil, spec.grid, spec.radius, spec.structure, spec.far_field, self.axis) \
+                and abs(previous.spec.mach - spec.mach) <= NEIGHBOUR_MACH:
+            with previous._lock:
+                self._first = {k: v[3][-1] for k, v in previous._tuned.items() if v[2].flutter is not None}
         self._factors: dict[complex, Any] = {}
         self._spectra: dict[complex, Any] = {}
         self._arnoldi: dict[complex, Any] = {}  # shift -> the largest Arnoldi-Ritz model built there
@@ -188,25 +202,52 @@ class Analysis:
         self.timings["total"] = time.perf_counter() - t0
         report("ready", 1.0)
 
-    def tuned(self, states: int, progress: Callable[[str, float], None] | None = None):
+    def direct_response(self, progress: Callable[[int, int], None] | None = None) -> np.ndarray:
+        """The direct frequency response at ``omega_direct`` (core.unsteady.frequency_response: one sparse LU per
+        frequency), computed once: (F, outputs [c_l, c_m], inputs [plunge, pitch]). ``progress(k, n)`` may raise
+        :class:`Superseded`."""
+        with self._direct_lock:
+            if self.y_direct is None:
+                t1 = time.perf_counter()
+                with blas_threads(1):
+                    fr = frequency_response(self.ops, self.omega_direct, progress=progress)
+                self.timings["direct"] = time.perf_counter() - t1
+                self.y_direct = np.stack([np.stack([fr[m].cl, fr[m].cm], axis=1) for m in MOTIONS], axis=2)
+            return self.y_direct
+
+    def neighbour_shift(self, states: int) -> complex | None:
+        """The tuned shift the previous case handed on (class docstring), None if there is none."""
+        return self._first.get(int(states), next(iter(self._first.values()), None))
+
+    def tuned(self, states: int, progress: Callable[[str, float], None] | None = None, first: complex | None = None):
         """(rom, aeroelastic model, root locus, shifts) of the Arnoldi-Ritz model whose shift is tuned to the flutter
         frequency: core.flutter_case.flutter_rom, the very search of ``eigenfoil flutter`` (first model about
-        DEFAULT_SHIFT, then 0.1 + j omega_f; the root locus on core.flutter_case.default_u_bar), cached per number of
-        states. ``progress`` as core.flutter_case's (stages 'rom', 'locus'); it may raise :class:`Superseded`."""
+        DEFAULT_SHIFT, or about ``first``, then 0.1 + j omega_f; the root locus on core.flutter_case.default_u_bar),
+        cached per number of states. ``progress`` as core.flutter_case's (stages 'rom', 'locus'); it may raise
+        :class:`Superseded`. ``first`` (default :meth:`neighbour_shift`): see :meth:`first_from_vg`."""
         k = int(states)
         with self._lock:
             hit = self._tuned.get(k)
         if hit is not None:
             return hit
+        first = first if first is not None else self.neighbour_shift(k)
         with blas_threads(1):
             rom, model, loc, shifts, _ = flutter_rom(self.ops, self.section, k, "auto", default_u_bar(self.section),
-                                                     progress=progress)
+                                                     progress=progress, first=first)
         with self._lock:
             self._tuned[k] = (rom, model, loc, shifts)
             big = self._arnoldi.get(rom.shift)
             if big is None or rom.n_states > big.n_states:
                 self._arnoldi[rom.shift] = rom
         return rom, model, loc, shifts
+
+    @staticmethod
+    def first_from_vg(view: "ModelView") -> complex | None:
+        """A first shift for the tuning from a model's V-g flutter frequency (AUTO_SHIFT_REAL + j omega_f): the
+        explorer builds a model about the previous case's tuned shift first (shown while the tuning runs); its V-g
+        frequency, close to its root locus's, makes the tuning stop after one pass."""
+        w = float(view.vg.omega_bar)
+        return complex(AUTO_SHIFT_REAL, w) if math.isfinite(w) and w > 0 else None
 
     def cached_tuned(self, states: int):
         """The tuned model of :meth:`tuned` if it is cached, else None."""
@@ -286,13 +327,13 @@ class Analysis:
             big = self._arnoldi.get(complex(shift))
         return big is not None and (big.n_states >= k or bool(big.info.get("invariant")))
 
-    def build(self, rs: RomSpec, spectrum=None, progress=None) -> "ModelView":
+    def build(self, rs: RomSpec, spectrum=None, progress=None, first: complex | None = None) -> "ModelView":
         """The reduced-order model of these settings and its ModelView (timed). A tuned model (``rs.tuned``) comes
         with its root locus and the shifts of the tuning (:meth:`tuned`, ``progress`` passed on); otherwise the root
-        locus is not yet computed."""
+        locus is not yet computed. ``first``: see :meth:`tuned`."""
         t0 = time.perf_counter()
         if rs.tuned:
-            rom, am, loc, shifts = self.tuned(rs.states, progress)
+            rom, am, loc, shifts = self.tuned(rs.states, progress, first)
             view = ModelView.make(self, replace(rs, shift=rom.shift), rom, time.perf_counter() - t0, aeroelastic=am)
             view.locus, view.shifts = loc, shifts
             return view
@@ -336,14 +377,38 @@ def vg_omegas() -> np.ndarray:
 def branch_state(am, locus, u_bar: float, branch: int) -> dict:
     """Branch ``branch`` of the root locus at reduced velocity u_bar: the eigenvalue lam_tau of (27) there
     (AeroelasticModel.eigen, matched to the tracked branch interpolated at u_bar) and its eigenvector [h/c, alpha]."""
-    lam, X = am.eigen(float(u_bar), vectors=True)
+    lam = am.eigen(float(u_bar))  # the eigenvalues only: half the cost of eigenvalues and vectors
     ev = np.asarray(locus.eigenvalues)[:, branch]
     u = np.asarray(locus.u_bar)
     pred = np.interp(u_bar, u, ev.real) + 1j * np.interp(u_bar, u, ev.imag)
     k = int(np.argmin(np.abs(lam - pred)))
     return {"branch": int(branch), "u_bar": float(u_bar), "eigenvalue": complex(lam[k]),
             "damping": float(lam[k].real), "frequency_ratio": float(lam[k].imag),
-            "mode": _normalise_motion(X[:, k]), "all": lam}
+            "mode": _normalise_motion(eigenvector_motion(am, float(u_bar), complex(lam[k]))), "all": lam}
+
+
+def eigenvector_motion(am, u_bar: float, lam_tau: complex) -> np.ndarray:
+    """The [h/c, alpha] part of the right eigenvector of (27) at u_bar for its eigenvalue lam_tau, by two steps of
+    inverse iteration with the LU of the shifted matrix (a millisecond; AeroelasticModel.eigen(vectors=True) computes
+    every vector, about 12 ms more on 121 states). The matrices are AeroelasticModel's: R^-1 P(u_bar) when it has
+    the standard form, else the pencil (P(u_bar), R)."""
+    c = (2.0 / u_bar) ** 2
+    lam = 2.0 * lam_tau / u_bar  # aerodynamic units
+    if am.standard is not None:
+        A, B = am.standard[0] - c * am.standard[1], None
+    else:
+        A, B = am.P(u_bar), am.R
+    n = A.shape[0]
+    M = A - lam * (np.eye(n) if B is None else B)
+    with warnings.catch_warnings():  # M is singular to working precision by design
+        warnings.simplefilter("ignore")
+        lu = sla.lu_factor(M, check_finite=False)
+        x = np.ones(n, complex) / math.sqrt(n)
+        for _ in range(2):
+            x = sla.lu_solve(lu, x if B is None else B @ x, check_finite=False)
+            x = x / np.linalg.norm(x)
+    k = am.n_aero
+    return x[k:k + 2]
 
 
 def _normalise_motion(x) -> np.ndarray:
@@ -375,6 +440,7 @@ class ModelView:
     locus: Any = None  # core.aeroelastic.RootLocus once computed
     locus_seconds: float = math.nan
     shifts: tuple = ()  # the shifts of the tuning (tuned models: the last is model.shift)
+    provisional: bool = False  # shown while the tuning runs: the model about the previous case's tuned shift
     seconds: float = 0.0
     n_states: int = 0
 
@@ -387,8 +453,7 @@ class ModelView:
         t0 = time.perf_counter()
         y = model.outputs(an.omega_model)
         yd_m = model.outputs(an.omega_direct)
-        scale = np.abs(an.y_direct).max(axis=0, keepdims=True)  # per output and input
-        err = (np.abs(yd_m - an.y_direct) / np.where(scale > 0, scale, 1.0)).max(axis=(1, 2))
+        err = cls.errors(an, yd_m)
         s = model.shift
         sysm = an.ops.system
         if rs.method == "arnoldi":
@@ -420,6 +485,20 @@ class ModelView:
                    n_states=model.n_states)
         view.seconds = rom_seconds + time.perf_counter() - t0
         return view
+
+    @staticmethod
+    def errors(an: Analysis, y_at_direct: np.ndarray) -> np.ndarray:
+        """(N_DIRECT,) max over outputs and inputs of |y_model - y_direct| / max |y_direct| (NaN while the direct
+        response is not computed)."""
+        if an.y_direct is None:
+            return np.full(len(an.omega_direct), np.nan)
+        scale = np.abs(an.y_direct).max(axis=0, keepdims=True)  # per output and input
+        return (np.abs(y_at_direct - an.y_direct) / np.where(scale > 0, scale, 1.0)).max(axis=(1, 2))
+
+    def compare_direct(self, an: Analysis) -> None:
+        """Fill in the errors against the direct response once it is computed (Analysis.direct_response)."""
+        self.error = self.errors(an, self.y_model_at_direct)
+        self.max_error = float(self.error.max())
 
     def flutter(self) -> dict:
         """Flutter readouts: the root locus of (27) (None until computed) and the V-g cross-check (31)."""

@@ -52,6 +52,7 @@ from .analysis import (
 from .background import LatestWins
 from .figures import Figure, cp_figure, eigenvalue_figure, locus_figure, response_figure
 from .inputs import Control, InputGuard
+from .readouts import readouts
 from .scene_view import SceneMixin
 
 log = logging.getLogger("eigenfoil.explorer")
@@ -71,14 +72,6 @@ EIGEN_LAYER_NOTE = ("The eigenmode model converges slowly on the absorbing layer
 def blas_threads_1():
     """Single-threaded BLAS for the explorer's work (core.eigenmodes.blas_threads)."""
     return blas_threads(1)
-
-
-def _fmt(v, spec=".4g") -> str:
-    """A number for the readouts ('n/a' when missing or not finite)."""
-    try:
-        return "n/a" if v is None or not math.isfinite(float(v)) else format(float(v), spec)
-    except (TypeError, ValueError):
-        return str(v)
 
 
 class Explorer(SceneMixin):
@@ -111,6 +104,7 @@ class Explorer(SceneMixin):
         self.case_error: str | None = None
         self.model_updates = 0
         self.last_update_seconds: dict[str, float] = {}
+        self.last_tuned_at = math.nan  # time.perf_counter() when a tuned model was last put on screen
         self.meshes: dict[str, Any] = {}
         self._phase = 0.0
         self._req_lock = threading.Lock()
@@ -356,6 +350,9 @@ class Explorer(SceneMixin):
         spec = self.current_case_spec()
         if self.analysis is not None and spec == self.analysis.spec:
             self._wanted_case = None
+            if self.analysis.y_direct is None:  # its direct response may have been dropped for the other case
+                an = self.analysis
+                self.worker.submit("direct", lambda: self._compute_direct(an))
             return
         self.case_note.content = ""
         self._wanted_case = spec
@@ -378,7 +375,8 @@ class Explorer(SceneMixin):
             return
         self.progress_bar.visible = True
         try:
-            an = Analysis(spec, progress=lambda s, f: self._progress(spec, s, f), previous=self.analysis)
+            an = Analysis(spec, progress=lambda s, f: self._progress(spec, s, f), previous=self.analysis,
+                          defer_direct=True)
         except Superseded:
             return
         except (ConvergenceError, ValueError, OSError) as exc:  # bad airfoil, no convergence: say so, snap back
@@ -391,6 +389,9 @@ class Explorer(SceneMixin):
             self.case_note.content = f"**The case {spec.describe()} failed**: {msg}"
             if self.analysis is not None:
                 self._show_case_controls(self.analysis.spec)
+                if self.analysis.y_direct is None:
+                    an0 = self.analysis
+                    self.worker.submit("direct", lambda: self._compute_direct(an0))
                 self._set_status(f"showing {self.analysis.spec.describe()} (the case asked for failed: see Case)")
             else:
                 self._set_status(f"**case failed**: {msg}")
@@ -480,7 +481,19 @@ class Explorer(SceneMixin):
                                                f"{100 * fraction:.0f}%"))
 
         try:
-            view = an.build(rs, progress=progress)
+            first = None
+            nb = an.neighbour_shift(rs.states) if rs.tuned and an.cached_tuned(rs.states) is None else None
+            if nb is not None:  # a new case: first the model about the previous case's tuned shift, on screen
+                self._set_status(self._status_text("model about the previous case's tuned shift"))
+                view0 = an.build(replace(rs, shift=nb, auto=False))
+                view0.provisional = True
+                with self._compute_lock:
+                    if self._wanted_rom != key or self.analysis is not an:
+                        return
+                    self._show_view(an, view0)
+                    self.last_update_seconds["model_provisional"] = time.perf_counter() - t0
+                first = an.first_from_vg(view0)
+            view = an.build(rs, progress=progress, first=first)
         except Superseded:
             return
         except Exception as exc:  # a singular shift and the like: report, keep the previous model
@@ -496,6 +509,8 @@ class Explorer(SceneMixin):
                 return
             self._show_view(an, view)
             self.last_update_seconds["model_background"] = time.perf_counter() - t0
+            if view.spec.tuned:
+                self.last_tuned_at = time.perf_counter()  # (benchmarks/explorer.py)
 
     def _show_view(self, an: Analysis, view: ModelView):
         """Put a model on screen: mode list, plots, readouts, mode surface; its root locus and larger models
@@ -521,8 +536,14 @@ class Explorer(SceneMixin):
         self._update_mode(force=True)
         self._set_status(self._status_text("ready" if view.locus is not None or view.aeroelastic is None else
                                            "root locus computing"))
+        if view.provisional:  # the tuned model follows (its job is running): no locus, no prefetch for this one
+            self._set_status(self._status_text("tuning the shift, starting from the previous case's (this model "
+                                               "is about it; its flutter point follows)"))
+            return
         if view.locus is None and view.aeroelastic is not None:
             self.worker.submit("locus", lambda: self._compute_locus(an, view))
+        if an.y_direct is None:
+            self.worker.submit("direct", lambda: self._compute_direct(an))
         rs = view.spec
         if rs.method == "arnoldi" and not rs.tuned and not an.has_arnoldi(rs.shift, PREFETCH_STATES):
             self.worker.submit("prefetch", lambda: self._prefetch(an, rs.shift))
@@ -576,6 +597,32 @@ class Explorer(SceneMixin):
             self._locus_ready(view)
             self.progress_bar.visible = False
             self._set_status(self._status_text("ready"))
+
+    def _compute_direct(self, an: Analysis):
+        """The case's direct reference response (background worker, after the model is on screen); then the model's
+        errors against it in the response plot and the readouts."""
+        if self.analysis is not an:
+            return
+
+        def progress(k, n):
+            if self.analysis is not an or self._wanted_case is not None:  # a new case is asked for: it goes first
+                raise Superseded("direct response")
+            if self.view is not None:
+                self._set_status(self._status_text(f"the direct reference response {k}/{n}"))
+
+        try:
+            an.direct_response(progress)
+        except Superseded:
+            return
+        with self._compute_lock:
+            view = self.view
+            if self.analysis is not an or view is None:
+                return
+            view.compare_direct(an)
+            self._update_response_plot()
+            self._update_readouts()
+            self._set_status(self._status_text("ready" if view.locus is not None or view.aeroelastic is None else
+                                               "root locus computing"))
 
     def _locus_ready(self, view: ModelView):
         locus = view.locus
@@ -634,51 +681,8 @@ class Explorer(SceneMixin):
         self._update_airfoil()
 
     def _update_readouts(self):
-        view, an = self.view, self.analysis
-        fl = view.flutter()
-        sec = an.section
-        u = float(self.ubar_in.value)
-        st = self.vg_now or {}
-        r = {
-            "case": an.spec.describe(), "method": METHODS[view.spec.method], "states": view.n_states,
-            "shift": view.model.shift, "build_ms": 1e3 * view.seconds, "max_error": view.max_error,
-            "locus_ready": fl["locus_ready"], "flutter_message": fl["message"],
-            "flutter_u_bar": fl["reduced_velocity"], "flutter_speed_index": fl["speed_index"],
-            "flutter_frequency_ratio": fl["frequency_ratio"], "flutter_omega_bar": fl["omega_bar"],
-            "flutter_branch": fl["branch"],
-            "vg_u_bar": fl["vg_reduced_velocity"], "vg_frequency_ratio": fl["vg_frequency_ratio"],
-            "u_bar": u, "speed_index": u / math.sqrt(sec.mu), "branch": st.get("branch"),
-            "branch_damping": st.get("damping", math.nan), "branch_frequency_ratio": st.get("frequency_ratio",
-                                                                                             math.nan),
-        }
-        if view.spec.method == "eigen":
-            r["modes"] = int(view.model.info["n_modes"])
-            r["corrections"] = int(view.model.info["n_corrections"])
-        self.readouts = r
-        s = view.model.shift
-        r["shift_mode"] = "auto" if view.spec.tuned else "fixed"
-        r["far_field"] = an.spec.far_field
-        r["moment_axis"] = an.axis
-        tuned = (" (tuned to the flutter frequency from " + ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" for z in
-                                                                      view.shifts[:-1]) + ")") if view.spec.tuned \
-            and len(view.shifts) > 1 else ""
-        lines = [
-            f"**Case**: {an.spec.describe()}; c_l and c_m per unit motion, pitch and c_m about the elastic axis "
-            f"x/c = {an.axis:g}",
-            f"**Model**: {r['method']}, **{r['states']}** states, shift "
-            f"{s.real:.4g}{s.imag:+.4g}j{tuned}, built in {r['build_ms']:.0f} ms; max error vs direct "
-            f"{_fmt(r['max_error'], '.2e')}",
-            f"**Flutter** (root locus): u_bar = {_fmt(r['flutter_u_bar'], '.5f')}, "
-            f"speed index {_fmt(r['flutter_speed_index'], '.5f')}, omega/omega_alpha "
-            f"{_fmt(r['flutter_frequency_ratio'], '.5f')}, omega_bar "
-            f"{_fmt(r['flutter_omega_bar'], '.5f')} ({r['flutter_message']})",
-            f"V-g check: u_bar = {_fmt(r['vg_u_bar'], '.4f')}, omega/omega_alpha {_fmt(r['vg_frequency_ratio'], '.4f')}",
-            f"**At u_bar = {u:.2f}** (speed index {r['speed_index']:.4f}), branch "
-            f"{r['branch'] if r['branch'] is not None else '-'}: damping "
-            f"{_fmt(r['branch_damping'], '.5f')}, omega/omega_alpha "
-            f"{_fmt(r['branch_frequency_ratio'], '.5f')}",
-        ]
-        self.readout_md.content = "\n\n".join(lines)
+        self.readouts, self.readout_md.content = readouts(self.analysis, self.view, float(self.ubar_in.value),
+                                                          self.vg_now or {})
 
     def _set_status(self, text: str):
         self.status = text

@@ -11,7 +11,7 @@ log = logging.getLogger("eigenfoil.explorer")
 __all__ = ["PRIORITY", "LatestWins"]
 
 
-PRIORITY = ("case", "model", "locus", "prefetch")  # order in which pending kinds of background jobs are taken
+PRIORITY = ("case", "model", "locus", "direct", "prefetch")  # order in which pending kinds of background jobs are taken
 
 
 class LatestWins:

@@ -72,6 +72,7 @@ def record(ex, path: Path) -> Path | None:
                 if sp is not None:
                     R.log_spectrum(rec, sp)
             w = an.omega_direct
+            an.direct_response()
             resp = {"direct": {m: (an.y_direct[:, 0, k], an.y_direct[:, 1, k]) for k, m in enumerate(MOTIONS)},
                     method: {m: (view.y_model_at_direct[:, 0, k], view.y_model_at_direct[:, 1, k])
                              for k, m in enumerate(MOTIONS)}}
@@ -97,6 +98,6 @@ def state_dict(ex) -> dict:
             "rom": {**asdict(view.spec), "shift": [view.spec.shift.real, view.spec.shift.imag]},
             "readouts": {k: ([v.real, v.imag] if isinstance(v, complex) else v) for k, v in ex.readouts.items()},
             "u_bar": float(ex.ubar_in.value), "omega_direct": an.omega_direct,
-            "y_direct_pitch_cl": [[c.real, c.imag] for c in an.y_direct[:, 0, 1]],
+            "y_direct_pitch_cl": [[c.real, c.imag] for c in an.direct_response()[:, 0, 1]],
             "y_model_pitch_cl": [[c.real, c.imag] for c in view.y_model_at_direct[:, 0, 1]],
             "poles": [[c.real, c.imag] for c in view.poles]}

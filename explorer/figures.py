@@ -86,6 +86,8 @@ def response_figure(an: Analysis, view: ModelView, motion: str = "pitch") -> Fig
                          "x": _clean(an.omega_model), "y": _clean(f(view.y_model[:, o, k])),
                          "line": {"color": colours[name]}})
             first = o == 0 and part == "Re"  # one legend entry for the dots of every direct solve
+            if an.y_direct is None:  # not yet computed (Analysis.direct_response)
+                continue
             data.append({"type": "scatter", "mode": "markers", "name": "direct solves (dots)" if first else
                          f"{name} direct", "showlegend": first, "legendgroup": "direct",
                          "x": _clean(an.omega_direct), "y": _clean(f(an.y_direct[:, o, k])),
@@ -93,7 +95,8 @@ def response_figure(an: Analysis, view: ModelView, motion: str = "pitch") -> Fig
     data.append({"type": "scatter", "mode": "lines+markers", "name": "relative error (right axis)",
                  "x": _clean(an.omega_direct), "y": _clean(np.maximum(view.error, 1e-16)), "yaxis": "y2",
                  "line": {"color": "#d62728", "dash": "dash"}, "marker": {"size": 4}})
-    lay = _layout(f"Response to {motion}: model (lines), direct solves (dots)<br>pitch axis and c_m about "
+    dots = "direct solves (dots)" if an.y_direct is not None else "direct solves: computing"
+    lay = _layout(f"Response to {motion}: model (lines), {dots}<br>pitch axis and c_m about "
                   f"x/c = {an.axis:g} (the elastic axis)", "omega_bar = omega c / V", "coefficient per unit motion",
                   yaxis2={"type": "log", "overlaying": "y", "side": "right", "showgrid": False,
                           "dtick": 1, "exponentformat": "power", "tickfont": {"size": 9},

@@ -28,7 +28,8 @@ pytest.importorskip("trimesh")
 from eigenfoil.core import aeroelastic as ae  # noqa: E402
 from eigenfoil.core.eigenmodes import QuadraticPencil, blas_threads, count, eigenmodes  # noqa: E402
 from eigenfoil.core.reductors import arnoldi_rom, eigenmode_rom  # noqa: E402
-from eigenfoil.explorer.analysis import METHODS, MODE_RADIUS, Analysis, CaseSpec, RomSpec, branch_state, u_bar_grid, vg_omegas
+from eigenfoil.explorer.analysis import METHODS, MODE_RADIUS, Analysis, CaseSpec, RomSpec, _normalise_motion, \
+    branch_state, u_bar_grid, vg_omegas
 from eigenfoil.explorer.app import Explorer
 from eigenfoil.explorer.viewer import listening_addresses
 
@@ -211,6 +212,10 @@ def test_reduced_velocity_slider(explorer, analysis):
         assert np.min(np.abs(lam - z)) < 1e-9
         ref = branch_state(am, locus, u, b)["eigenvalue"]
         assert z == pytest.approx(ref, abs=1e-12)
+        # its eigenvector [h/c, alpha] (inverse iteration in the explorer) against scipy's eigenvectors
+        lam_v, X = am.eigen(u, vectors=True)
+        j = int(np.argmin(np.abs(lam_v - z)))
+        np.testing.assert_allclose(ex.vg_now["mode"], _normalise_motion(X[:, j]), rtol=1e-8, atol=1e-10)
         # the marker of the locus plot sits at that eigenvalue
         m = [t for t in ex.locus_plot.figure["data"] if t["name"] == f"branch {b}" and t["mode"] == "markers"][0]
         assert complex(m["x"][0], m["y"][0]) == pytest.approx(z, abs=1e-12)
@@ -301,6 +306,34 @@ def test_case_recompute_in_background_latest_wins(explorer, analysis):
     assert ex.wait_idle(120)
     if ex.case_error:  # (on this grid it may converge: then it is shown)
         assert "failed" in ex.case_note.content and ex.mach_in.value == ex.analysis.spec.mach
+
+
+def test_mach_step_of_the_tuned_model_starts_from_the_shown_case(analysis):
+    """A new Mach number with the shift 'auto': the model about the previous case's tuned shift is shown first,
+    then the tuned one, tuned from it (one pass); its flutter point is that of core.flutter_case.flutter_rom from
+    the default start (the command line's), to the tuning's tolerance (the tuning stops when omega_f moves by less
+    than AUTO_SHIFT_TOL = 2 %, so two starts end on shifts up to 2 % apart: 40 states on 65x25 then differ by 2.2e-4
+    in speed index; 1e-3 asserted)."""
+    from eigenfoil.core.flutter_case import flutter_rom
+
+    ex = Explorer(analysis=analysis, rom=RomSpec(states=40), port=free_port(), animate=False)
+    try:
+        assert ex.wait_idle(120) and ex.view.spec.tuned
+        shown = ex.view.model.shift
+        seen = []
+        orig = ex._show_view
+        ex._show_view = lambda an, view: (seen.append((view.provisional, view.model.shift)), orig(an, view))[1]
+        ex.mach_in.value = 0.76
+        assert ex.wait_idle(120) and ex.analysis.spec.mach == 0.76
+        assert seen[0] == (True, shown)  # first the model about the shown case's tuned shift
+        assert seen[-1][0] is False and ex.view.spec.tuned and len(ex.view.shifts) == 1  # then one tuning pass
+        an = ex.analysis
+        _, _, loc, shifts, _ = flutter_rom(an.ops, an.section, 40, "auto", u_bar_grid(an.section))
+        assert ex.readouts["flutter_speed_index"] == pytest.approx(loc.flutter.speed_index, rel=1e-3)
+        assert ex.readouts["flutter_frequency_ratio"] == pytest.approx(loc.flutter.frequency_ratio, rel=1e-3)
+        assert an.y_direct is not None and math.isfinite(ex.readouts["max_error"])  # the direct response followed
+    finally:
+        ex.stop()
 
 
 def test_many_clients_and_rapid_changes(explorer, analysis, caplog):
