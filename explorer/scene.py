@@ -113,7 +113,7 @@ def grid_mesh(x, y, z, colours):
                            process=False)
 
 
-def airfoil_mesh(grid, z=0.0):
+def airfoil_mesh(grid, z=0.0, colour=(40, 40, 40)):
     """The airfoil as a flat filled outline: quads between upper node i and lower node ni-1-i of the wall ring."""
     import trimesh
 
@@ -127,7 +127,7 @@ def airfoil_mesh(grid, z=0.0):
     m = up.size
     i = np.arange(m - 1)
     faces = np.concatenate([np.stack([i, i + 1, m + i + 1], 1), np.stack([i, m + i + 1, m + i], 1)])
-    col = np.tile(np.array([40, 40, 40, 255], np.uint8), (2 * m, 1))
+    col = np.tile(np.array([*colour, 255], np.uint8), (2 * m, 1))
     return trimesh.Trimesh(vertices=v, faces=faces, vertex_colors=col, process=False)
 
 

@@ -59,6 +59,10 @@ class SceneMixin:
         with self._scene_lock:
             h = self.scene_handles
             h["mach"] = sc.add_glb("/mach", unlit_glb(mach_mesh), visible=self.show_mach_in.value)
+            # the rest position in light grey under the moving airfoil (else the hole of the Mach field looks like a
+            # white second airfoil beside it)
+            h["airfoil_rest"] = sc.add_glb("/airfoil_rest", unlit_glb(airfoil_mesh(g, 0.002, (205, 205, 205))),
+                                           visible=self.show_airfoil_in.value)
             h["airfoil"] = sc.add_glb("/airfoil", unlit_glb(self.meshes["airfoil"]),
                                       visible=self.show_airfoil_in.value)
             h["airfoil_ref"] = sc.add_glb("/mode_airfoil", unlit_glb(self.meshes["airfoil"]),
@@ -84,7 +88,8 @@ class SceneMixin:
         self.legend_html.content = mach_legend_html(top, mlo, mhi, len(shocks))
 
     def _set_visible(self, name: str, visible: bool):
-        keys = {"mode": ("mode", "airfoil_ref"), "sonic": ("sonic", "shocks")}.get(name, (name,))
+        keys = {"mode": ("mode", "airfoil_ref"), "sonic": ("sonic", "shocks"),
+                "airfoil": ("airfoil", "airfoil_rest")}.get(name, (name,))
         with self._scene_lock:
             for key in keys:
                 h = self.scene_handles.get(key)

@@ -58,10 +58,10 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def cli(*args) -> subprocess.Popen:
-    """``eigenfoil flutter --json`` for the case, started now (read with :func:`result`)."""
+def cli(*args, command="flutter") -> subprocess.Popen:
+    """``eigenfoil COMMAND --json`` for the case, started now (read with :func:`result`)."""
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
-    return subprocess.Popen([sys.executable, "-m", "eigenfoil.explorer", "flutter", "--json", *CASE, *args],
+    return subprocess.Popen([sys.executable, "-m", "eigenfoil.explorer", command, "--json", *CASE, *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
 
 
@@ -100,6 +100,8 @@ def page(explorer):
             pg.goto(explorer.url)
             pg.wait_for_selector("text=States (Arnoldi)", timeout=60000)
             pg.wait_for_selector("text=At u_bar =", timeout=30000)
+            hide_toasts(pg)
+            screenshot(pg, "explorer.png")  # the clean default view: before any typing, no refusal showing
             yield pg
         finally:
             browser.close()
@@ -145,7 +147,14 @@ def check_flutter(page, ref: dict):
     assert readout(page, "omega/omega_alpha") == pytest.approx(ref["frequency_ratio"], rel=RTOL)
 
 
+def hide_toasts(page):
+    """Hide viser's notifications (headless Chromium renders WebGL in software: viser says so in a toast)."""
+    page.add_style_tag(content=".mantine-Notifications-root, .mantine-Notification-root { display: none !important; }")
+
+
 def screenshot(page, name: str):
+    assert "refused" not in panel_text(page) and "Software WebGL" not in page.inner_text("body") or \
+        not page.get_by_text("Software WebGL").is_visible()
     page.wait_for_timeout(800)
     page.screenshot(path=str(DOCS / name))
     assert (DOCS / name).stat().st_size > 20_000
@@ -196,20 +205,27 @@ def test_page_numbers_match_the_command_line(explorer, page, references):
     assert (s.real, s.imag) == pytest.approx(tuple(ref["shift"]), rel=1e-9)
     assert "about the elastic axis x/c = -0.5" in panel_text(pg)
     assert "far field layer" in panel_text(pg)
-    screenshot(pg, "explorer.png")
 
-    # u_bar: the branch's eigenvalue at a reduced velocity of the CLI's locus
-    k = 120
-    u = ref["u_bar"][k]
+    # u_bar: the branch's eigenvalue at the slider's u_bar against an independent model: the Arnoldi-Ritz model
+    # about the command line's tuned shift built here by core.airfoil_rom and coupled by core.aeroelastic (not the
+    # explorer's caches), its eigenvalue nearest the CLI's locus at that u_bar (interpolated). Tolerance 2e-5: the
+    # page prints 5 decimals.
+    from eigenfoil.core import aeroelastic as ae
+    from eigenfoil.core import airfoil_rom
+
     b = ref["branch"]
-    set_number(pg, "Reduced velocity u_bar", round(u, 2))
-    wait_for(lambda: f"At u_bar = {round(u, 2):.2f}" in panel_text(pg), what="u_bar readout")
-    assert ex.ubar_in.value == round(u, 2)
-    if abs(round(u, 2) - u) < 1e-12:
-        m = re.search(r"damping ([-0-9.]+), omega/omega_alpha ([-0-9.]+)", panel_text(pg).split("At u_bar")[1])
-        br = next(x for x in ref["branches"] if x["branch"] == b)
-        assert float(m.group(1)) == pytest.approx(br["re"][k], abs=2e-5)
-        assert float(m.group(2)) == pytest.approx(br["im"][k], abs=2e-5)
+    u = round(ref["reduced_velocity"] - 0.37, 2)  # below flutter, between two points of the CLI's u_bar grid
+    set_number(pg, "Reduced velocity u_bar", u)
+    wait_for(lambda: f"At u_bar = {u:.2f}" in panel_text(pg), what="u_bar readout")
+    assert ex.ubar_in.value == u
+    rom = airfoil_rom.arnoldi(ex.analysis.ops, ref["states"], complex(*ref["shift"])).model
+    lam = ae.aeroelastic_model(rom, ex.analysis.section, ex.analysis.axis).eigen(u)
+    br = next(x for x in ref["branches"] if x["branch"] == b)
+    pred = np.interp(u, ref["u_bar"], br["re"]) + 1j * np.interp(u, ref["u_bar"], br["im"])
+    z = lam[np.argmin(np.abs(lam - pred))]
+    m = re.search(r"damping ([-0-9.]+), omega/omega_alpha ([-0-9.]+)", panel_text(pg).split("At u_bar")[1])
+    assert float(m.group(1)) == pytest.approx(z.real, abs=2e-5) and float(m.group(1)) < 0
+    assert float(m.group(2)) == pytest.approx(z.imag, abs=2e-5)
 
     # states: 40, the shift still tuned
     set_number(pg, "States (Arnoldi)", 40)
