@@ -177,10 +177,12 @@ def test_bad_values_in_every_box(explorer, page):
             n = len(ex.refused)
             set_number(pg, label, bad)
             wait_for(lambda: len(ex.refused) > n, 10, f"{label} = {bad!r} refused")
-            wait_for(lambda: f"{label}:" in panel_text(pg) and "refused" in panel_text(pg), 10,
+            # the reason as the page shows it: the note's paragraph that starts with the control's label (a locator
+            # on it, not the whole page's text, which is slow to read with the plots in it)
+            note = pg.locator(f"xpath=//p[strong[starts-with(normalize-space(.), '{label}:')]]").first
+            wait_for(lambda: note.count() and "refused" in note.inner_text(), 10,
                      f"the reason for {label} = {bad!r} in the page")
-            text = panel_text(pg)
-            line = next(t for t in text.splitlines() if t.startswith(f"{label}:"))
+            line = note.inner_text()
             assert f"kept {shown:g}" in line, line
             if isinstance(bad, (int, float)):
                 assert "outside" in line
