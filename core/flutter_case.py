@@ -56,7 +56,8 @@ AUTO_SHIFT_TOL = 0.02  # relative change of the flutter omega_bar that ends the 
 AUTO_SHIFT_PASSES = 4
 NEIGHBOUR_MACH = 0.05  # a NeighbourStart further than this in Mach number is not used
 NEIGHBOUR_STEPS = 10  # Newton steps allowed from a neighbour's steady flow before the cold start takes over
-NEIGHBOUR_OMEGA = 0.3  # the first model about a neighbour's shift is kept if its flutter omega_bar is this close
+NEIGHBOUR_FACTOR = 2.0  # the tuning goes on from the first model about a neighbour's frequency if its flutter
+#                        omega_bar is within this factor of the prediction (else it starts again from DEFAULT_SHIFT)
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,10 +68,11 @@ class NeighbourStart:
 
     run_case(start=...) tries Newton's method from ``potential`` (at most NEIGHBOUR_STEPS steps, then the cold
     start) and, with shift "auto", builds its first model about AUTO_SHIFT_REAL + j omega_p instead of DEFAULT_SHIFT,
-    omega_p the frequency predicted at the new Mach number (:meth:`predicted_omega`). If that model finds no
-    flutter, or flutter further than NEIGHBOUR_OMEGA (relative) from omega_p, the tuning starts again from
-    DEFAULT_SHIFT, as without a start. The answer is the same as from a cold start to the tolerances of Newton's
-    method (1e-10) and of the shift tuning (AUTO_SHIFT_TOL)."""
+    omega_p the frequency predicted at the new Mach number (:meth:`predicted_omega`), and tunes on from there. If
+    that model finds no flutter, or flutter further than a factor NEIGHBOUR_FACTOR from omega_p (where it is
+    inaccurate: a model tuned to the flutter frequency can show a spurious crossing near omega_bar = 0), the
+    tuning starts again from DEFAULT_SHIFT, as without a start. The answer is the same as from a cold start to the
+    tolerances of Newton's method (1e-10) and of the shift tuning (AUTO_SHIFT_TOL)."""
 
     mach: float
     potential: np.ndarray = field(repr=False)
@@ -224,8 +226,8 @@ def flutter_rom(ops, section: TypicalSection, states: int, shift, u_bar, structu
                 progress=None, first=None, full_locus: bool = True):
     """Arnoldi-Ritz model of ``ops`` (pitch about the elastic axis), coupled section and root locus on ``u_bar``;
     ``shift`` a complex number or "auto" (tuned to the flutter point, module docstring); ``first``: with "auto", the
-    shift of the first model (a neighbouring case's tuned shift; DEFAULT_SHIFT if None, or if the first model finds
-    no flutter or flutter far from the neighbour's frequency, see NeighbourStart); full_locus: the returned locus
+    shift of the first model (from a neighbouring case; DEFAULT_SHIFT if None, or if the first model finds no
+    flutter or flutter far from the shift's frequency, see NeighbourStart); full_locus: the returned locus
     covers all of ``u_bar`` (else it may end just above the flutter point: core.aeroelastic.root_locus's
     stop_at_flutter, the same flutter point). Returns
     (rom, model, locus, shifts, timings) with timings 'rom' and 'locus' (seconds, summed over the tuning passes)."""
@@ -255,10 +257,10 @@ def flutter_rom(ops, section: TypicalSection, states: int, shift, u_bar, structu
     if auto and first is not None and complex(first) != shift:
         shifts = [check_shift(first)]
         rom, model, loc = build(shifts[0])
-        w_n = abs(shifts[0].imag)
-        if loc.flutter is None or abs(loc.flutter.omega_bar - w_n) > NEIGHBOUR_OMEGA * w_n:
-            # nothing here, or a crossing far from the neighbour's frequency (a model tuned elsewhere can show a
-            # spurious one, e.g. near omega_bar = 0): tune from the default shift, as without a start
+        w_p = abs(shifts[0].imag)
+        if loc.flutter is None or not w_p / NEIGHBOUR_FACTOR <= loc.flutter.omega_bar <= NEIGHBOUR_FACTOR * w_p:
+            # nothing near the predicted frequency (a model tuned there can show a spurious crossing far from it,
+            # e.g. near omega_bar = 0): tune from the default shift, as without a start; else tune on from here
             shifts = [shift]
             rom, model, loc = build(shift)
     else:
