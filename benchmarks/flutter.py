@@ -41,6 +41,11 @@ CSVs and the JSON:
   Wall time of a 15-point boundary, 2 local workers, 73 states: 52.5 s (64A010; per point mean (max): steady 2.05
   (11.9) s, operators 0.76 (0.85) s, ROM 1.23 (1.86) s (two or three models: the shift tuning), root locus 1.80
   (2.86) s, total with the ROM check 6.4 (17.5) s) and 42.0 s (0012: 0.71, 0.83, 1.21, 1.82, 5.1 s).
+  2026-12-17 (issue 18, the layer far field, `boundary --quick`, both methods in one run on a quiet machine):
+  from neighbours 31.2 s against 67.2 s from cold starts with Dask's worker environment (ratio 0.46; earlier runs
+  0.49-0.59 with the machine shared), the rows equal to 1.8e-8. Per point mean (max): steady 0.31 (0.79) s,
+  operators 0.52 (0.74) s, ROM 1.64 (4.09) s, root locus 0.94 (3.20) s, total 3.76 (8.27) s. The dearest points
+  are M 0.825 and 0.85, where the flutter mode changes and the tuning takes three and four models.
 * radius (121 states, tuned shift), speed index at R = 10 / 20 / 40: M 0.75 1.0235 / 1.0898 / 1.0642, M 0.8
   0.5648 / 0.5693 / 0.5651, M 0.815 0.4872 / 0.4774 / 0.4726 (the differences oscillate with R: reflections).
 * references: NACA 0006 M = 0.1, Theodorsen section: u_bar 2.16052 (V-g direct and K = 37, 73, 181), -1.08 % from
