@@ -40,7 +40,7 @@ pytest.importorskip("viser")
 from playwright.sync_api import sync_playwright  # noqa: E402
 
 from eigenfoil.core.eigenmodes import blas_threads  # noqa: E402
-from eigenfoil.explorer.analysis import Analysis, CaseSpec  # noqa: E402
+from eigenfoil.explorer.analysis import N_MODEL, OMEGA_MAX, Analysis, CaseSpec  # noqa: E402
 from eigenfoil.explorer.app import Explorer  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -76,7 +76,12 @@ def references():
     """The command line's answers, computed in separate processes while the page works."""
     return {"default": cli("--mach", "0.75", "--locus"), "states": cli("--mach", "0.75", "--states", "40"),
             "shift": cli("--mach", "0.75", "--states", "40", "--shift", "0.3,0.8"),
-            "mach": cli("--mach", "0.8", "--states", "40", "--shift", "0.3,0.8")}
+            "mach": cli("--mach", "0.8", "--states", "40", "--shift", "0.3,0.8"),
+            # the page's eigenmode model: the 30 modes nearest the fixed shift, 3 static corrections, local far field,
+            # c_m about the elastic axis, on the page's model frequencies (explorer.analysis N_MODEL over 0..OMEGA_MAX)
+            "eigen": cli("--mach", "0.75", "--method", "eigen", "--count", "30", "--shift", "0.3,0.8",
+                         "--corrections", "3", "--far-field", "local", "--axis", "-0.5", "--motion", "pitch",
+                         "--omega", f"0:{OMEGA_MAX:g}:{N_MODEL}", command="response")}
 
 
 @pytest.fixture(scope="module")
@@ -248,7 +253,8 @@ def test_page_numbers_match_the_command_line(explorer, page, references):
     assert "fixed" in ex.shift_mode_in.value
     check_flutter(pg, result(references["shift"]))
 
-    # the eigenmode method: its settings reach the model (number of modes, corrections)
+    # the eigenmode method: its settings reach the model (number of modes, corrections), and its response is the
+    # command line's
     ex.far_field_in.value = "local"  # the layer's modes crowd the origin: the eigenmodes of the local far field
     assert ex.wait_idle(180)
     page_method = "Eigenmodes + static corrections"
@@ -256,6 +262,23 @@ def test_page_numbers_match_the_command_line(explorer, page, references):
     set_number(pg, "Modes (eigenmode)", 30)
     assert ex.wait_idle(180)
     wait_for(lambda: ex.view.spec.method == "eigen" and ex.view.model.info["n_modes"] == 30, 60, "30 modes")
+    assert ex.wait_idle(180)
+    time.sleep(0.5)
+    # the response plot as the page draws it (plotly's data in the page) against the command line's JSON for the same
+    # model; 1e-6 of the band's largest |c|: the two runs compute the same spectrum separately (ARPACK to 1e-12)
+    ref = result(references["eigen"])
+    assert ref["method"] == "eigen" and ref["far_field"] == "local" and ref["axis"] == -0.5
+    traces = pg.evaluate("""() => { const out = {};
+        for (const d of document.querySelectorAll('.js-plotly-plot'))
+            for (const t of (d.data || [])) if (t.name && t.name.endsWith(' model')) out[t.name] = [t.x, t.y];
+        return out; }""")
+    for name, k, part in (("Re c_l model", "cl", 0), ("Im c_l model", "cl", 1), ("Re c_m model", "cm", 0),
+                          ("Im c_m model", "cm", 1)):
+        x, y = (np.asarray(v, float) for v in traces[name])
+        want = np.asarray(ref[k], float)[:, part]
+        np.testing.assert_allclose(x, ref["omega"], rtol=0, atol=1e-12)
+        scale = np.abs(np.asarray(ref[k], float)).max()
+        np.testing.assert_allclose(y, want, rtol=0, atol=1e-6 * scale, err_msg=name)
     ex.method_in.value = "Arnoldi-Ritz"
     ex.far_field_in.value = "layer"
     assert ex.wait_idle(180)

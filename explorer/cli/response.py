@@ -77,11 +77,11 @@ def add_parser(sub) -> None:
     rs.set_defaults(func=cmd_response)
 
 
-ROM_OPTIONS = ("shift", "states", "corrections", "circle", "box", "check", "save_model")
+ROM_OPTIONS = ("shift", "states", "corrections", "circle", "box", "count", "check", "save_model")
 
 
 OPTION_METHODS = {"shift": ("eigen", "arnoldi"), "states": ("arnoldi",), "corrections": ("eigen",),
-                  "circle": ("eigen",), "box": ("eigen",), "check": ("eigen", "arnoldi"),
+                  "circle": ("eigen",), "box": ("eigen",), "count": ("eigen",), "check": ("eigen", "arnoldi"),
                   "save_model": ("eigen", "arnoldi")}
 
 
@@ -97,7 +97,7 @@ def add_response_options(rs: argparse.ArgumentParser, methods) -> None:
                     help=f"arnoldi: number of states, {MIN_STATES}..{MAX_STATES} (default {DEFAULT_STATES})")
     rs.add_argument("--corrections", type=int, metavar="NC",
                     help=f"eigen: number of static corrections, 0..{MAX_CORRECTIONS} (default 5)")
-    add_region_arguments(rs, required=False, with_count=False)
+    add_region_arguments(rs, required=False, with_count=True)  # --count N: the N nearest the shift (as explore)
     rs.add_argument("--check", type=int, metavar="K",
                     help="eigen, arnoldi: also solve directly at K of the frequencies (evenly spread, both ends "
                     "included) and print the model's errors there")
