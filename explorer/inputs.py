@@ -137,6 +137,8 @@ class InputGuard:
                 return False
             reason = c.check(v)
             if reason is None:
+                if c.note.content:  # the folder's last refusal is no longer what the controls show
+                    c.note.content = ""
                 with self._lock:
                     self._clamp.pop(message.uuid, None)
                     t = self._timers.pop(message.uuid, None)

@@ -158,8 +158,8 @@ def hide_toasts(page):
 
 
 def screenshot(page, name: str):
-    assert "refused" not in panel_text(page) and "Software WebGL" not in page.inner_text("body") or \
-        not page.get_by_text("Software WebGL").is_visible()
+    assert "Software WebGL" not in page.inner_text("body") or not page.get_by_text("Software WebGL").is_visible()
+    page.mouse.move(5, 5)  # no tooltip of the last control touched
     page.wait_for_timeout(800)
     page.screenshot(path=str(DOCS / name))
     assert (DOCS / name).stat().st_size > 20_000
@@ -224,6 +224,7 @@ def test_page_numbers_match_the_command_line(explorer, page, references):
     u = round(ref["reduced_velocity"] - 0.37, 2)  # below flutter, between two points of the CLI's u_bar grid
     set_number(pg, "Reduced velocity u_bar", u)
     wait_for(lambda: f"At u_bar = {u:.2f}" in panel_text(pg), what="u_bar readout")
+    assert "u_bar: 'text'" not in panel_text(pg)  # the folder's earlier refusal is cleared by a value it accepts
     assert ex.ubar_in.value == u
     rom = airfoil_rom.arnoldi(ex.analysis.ops, ref["states"], complex(*ref["shift"])).model
     lam = ae.aeroelastic_model(rom, ex.analysis.section, ex.analysis.axis).eigen(u)
