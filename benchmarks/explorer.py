@@ -13,6 +13,10 @@ tuned shift ("on screen"), then the tuned model and its flutter point ("its tune
 the first column's time).
 
 Aims: u_bar under 50 ms; states or modes under 300 ms; a new (fixed) shift under 2 s; a Mach step of 0.01 under 5 s.
+Measured 2026-12-17, 129x51, NACA 64A010 M 0.75 alpha 1, far field layer, quiet 2-core machine (on screen / complete):
+u_bar 17.8 / 17.8 ms; states, fixed shift 82.8 ms / 1.68 s (root locus); states, tuned, seen before 74.6 / 74.6 ms;
+modes, spectrum cached 127 ms / 2.49 s; new shift, 121 states 1.46 / 6.22 s; Mach + 0.01, fixed shift 2.01 / 9.18 s;
+Mach - 0.01, tuned shift 2.00 / 7.60 s (its re-tuned flutter point at 5.95 s).
 """
 from __future__ import annotations
 
