@@ -30,6 +30,7 @@ refine the g = 0 crossing with Brent's method on further evaluations.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -123,6 +124,29 @@ class AeroelasticModel:
             return lt
         k = self.n_aero
         return lt, X[k:k + 2, keep]
+
+    def motion(self, u_bar: float, lam_tau: complex) -> np.ndarray:
+        """The [h/c, alpha] part of the right eigenvector at u_bar of one eigenvalue lam_tau (from :meth:`eigen`), by
+        two steps of inverse iteration with the LU of the shifted matrix: a millisecond, where eigen(vectors=True)
+        computes every vector (about 12 ms more on 121 states). R^-1 P(u_bar) when the model has the standard form,
+        else the pencil (P(u_bar), R)."""
+        c = (2.0 / u_bar) ** 2
+        lam = 2.0 * lam_tau / u_bar  # aerodynamic units
+        if self.standard is not None:
+            A, B = self.standard[0] - c * self.standard[1], None
+        else:
+            A, B = self.P(u_bar), self.R
+        n = A.shape[0]
+        M = A - lam * (np.eye(n) if B is None else B)
+        with warnings.catch_warnings():  # M is singular to working precision by design
+            warnings.simplefilter("ignore")
+            lu = sla.lu_factor(M, check_finite=False)
+            x = np.ones(n, complex) / np.sqrt(n)
+            for _ in range(2):
+                x = sla.lu_solve(lu, x if B is None else B @ x, check_finite=False)
+                x = x / np.linalg.norm(x)
+        k = self.n_aero
+        return x[k:k + 2]
 
 
 def aeroelastic_model(rom, section: TypicalSection, axis: float, omega_bar_max: float = 2.0) -> AeroelasticModel:

@@ -43,7 +43,7 @@ from .conventions import FAR_FIELDS, far_field_name
 from .full_potential import check_condition
 from .geometry import Airfoil, load_airfoil
 from .grid import make_ogrid, parse_grid
-from .steady import ConvergenceError, solve_steady
+from .steady import solve_steady, solve_steady_from
 from .typical_section import PRESETS, TypicalSection
 from .unsteady import linearise
 
@@ -200,13 +200,10 @@ def run_case(airfoil, mach: float, alpha: float, grid=(129, 51), radius: float =
 
     def steady():
         if near and start.potential.shape == (g.n_nodes + 1,):
-            try:
-                flow = solve_steady(g, mach, alpha, initial=start.potential,
-                                    **{**opts, "max_iter": min(NEIGHBOUR_STEPS, opts.get("max_iter", NEIGHBOUR_STEPS))})
+            flow, used = solve_steady_from(g, mach, alpha, start.potential, NEIGHBOUR_STEPS, **opts)
+            if used:
                 warm.append(start.mach)
-                return flow
-            except ConvergenceError:
-                pass
+            return flow
         return solve_steady(g, mach, alpha, **opts)
 
     flow = stage("steady", steady)

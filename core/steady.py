@@ -29,7 +29,7 @@ from .full_potential import (
 from .gas import MAX_LOCAL_MACH, NU0, NU1
 from .grid import OGrid
 
-__all__ = ["SteadyFlow", "ConvergenceError", "solve_steady", "discretise"]
+__all__ = ["SteadyFlow", "ConvergenceError", "solve_steady", "solve_steady_from", "discretise"]
 
 DIRECT_STEPS = 30  # Newton steps of the first, direct attempt above the continuation start
 
@@ -352,6 +352,21 @@ def solve_steady(
         raise ConvergenceError(non_convergence_message(mach, alpha_deg, res, len(history), grid.shape, converged,
                                                        tol), res, [h.residual for h in history], converged, tol)
     return SteadyFlow.from_solution(disc, flow, U, history, seconds)
+
+
+def solve_steady_from(grid: OGrid, mach: float, alpha_deg: float, initial: np.ndarray, steps: int | None = None,
+                      **options) -> tuple[SteadyFlow, bool]:
+    """Newton's method from ``initial`` (a converged U of a neighbouring flow on this grid; at most ``steps`` Newton
+    steps, default the ``max_iter`` of ``options``), and solve_steady's cold start if that does not converge.
+    ``options`` are solve_steady's (``disc``, ``callback``, ``max_iter``, ...). Returns (flow, whether it came from
+    ``initial``); raises ConvergenceError only when the cold start fails too."""
+    warm = dict(options)
+    if steps is not None:
+        warm["max_iter"] = min(int(steps), int(options.get("max_iter", steps)))
+    try:
+        return solve_steady(grid, mach, alpha_deg, initial=initial, **warm), True
+    except ConvergenceError:
+        return solve_steady(grid, mach, alpha_deg, **options), False
 
 
 def non_convergence_message(mach, alpha_deg, res, steps, shape, converged, tol) -> str:

@@ -23,12 +23,10 @@ from __future__ import annotations
 import math
 import threading
 import time
-import warnings
 from dataclasses import dataclass, replace
 from typing import Any, Callable
 
 import numpy as np
-import scipy.linalg as sla
 from eigenfoil.core import aeroelastic as ae
 from eigenfoil.core import airfoil_rom
 from eigenfoil.core.airfoil_rom import DEFAULT_SHIFT
@@ -39,7 +37,7 @@ from eigenfoil.core.flutter_case import AUTO_SHIFT_REAL, NEIGHBOUR_MACH, default
 from eigenfoil.core.geometry import load_airfoil
 from eigenfoil.core.grid import make_ogrid
 from eigenfoil.core.reductors import arnoldi_prefix
-from eigenfoil.core.steady import ConvergenceError, solve_steady
+from eigenfoil.core.steady import solve_steady, solve_steady_from
 from eigenfoil.core.typical_section import PRESETS
 from eigenfoil.core.unsteady import frequency_response, linearise
 
@@ -164,16 +162,11 @@ class Analysis:
                 frac = 0.5 if spec.mach <= 0.6 else (step.mach - m0) / max(spec.mach - m0, 1e-9)
                 report(f"steady flow: Newton step {step.iteration}, M = {step.mach:.3f}", 0.4 * min(frac, 1.0))
 
-            self.steady, self.warm_start = None, False
             if same_grid:
-                try:
-                    self.steady = solve_steady(grid, spec.mach, spec.alpha, callback=newton, disc=previous.steady.disc,
-                                               initial=previous.steady.U)
-                    self.warm_start = True
-                except ConvergenceError:
-                    pass
-            if self.steady is None:
-                self.steady = solve_steady(grid, spec.mach, spec.alpha, callback=newton)
+                self.steady, self.warm_start = solve_steady_from(grid, spec.mach, spec.alpha, previous.steady.U,
+                                                                 callback=newton, disc=previous.steady.disc)
+            else:
+                self.steady, self.warm_start = solve_steady(grid, spec.mach, spec.alpha, callback=newton), False
             self.timings["steady"] = self.steady.seconds
             report("linearising", 0.4)
             self.axis = spec.pitch_axis
@@ -384,31 +377,7 @@ def branch_state(am, locus, u_bar: float, branch: int) -> dict:
     k = int(np.argmin(np.abs(lam - pred)))
     return {"branch": int(branch), "u_bar": float(u_bar), "eigenvalue": complex(lam[k]),
             "damping": float(lam[k].real), "frequency_ratio": float(lam[k].imag),
-            "mode": _normalise_motion(eigenvector_motion(am, float(u_bar), complex(lam[k]))), "all": lam}
-
-
-def eigenvector_motion(am, u_bar: float, lam_tau: complex) -> np.ndarray:
-    """The [h/c, alpha] part of the right eigenvector of (27) at u_bar for its eigenvalue lam_tau, by two steps of
-    inverse iteration with the LU of the shifted matrix (a millisecond; AeroelasticModel.eigen(vectors=True) computes
-    every vector, about 12 ms more on 121 states). The matrices are AeroelasticModel's: R^-1 P(u_bar) when it has
-    the standard form, else the pencil (P(u_bar), R)."""
-    c = (2.0 / u_bar) ** 2
-    lam = 2.0 * lam_tau / u_bar  # aerodynamic units
-    if am.standard is not None:
-        A, B = am.standard[0] - c * am.standard[1], None
-    else:
-        A, B = am.P(u_bar), am.R
-    n = A.shape[0]
-    M = A - lam * (np.eye(n) if B is None else B)
-    with warnings.catch_warnings():  # M is singular to working precision by design
-        warnings.simplefilter("ignore")
-        lu = sla.lu_factor(M, check_finite=False)
-        x = np.ones(n, complex) / math.sqrt(n)
-        for _ in range(2):
-            x = sla.lu_solve(lu, x if B is None else B @ x, check_finite=False)
-            x = x / np.linalg.norm(x)
-    k = am.n_aero
-    return x[k:k + 2]
+            "mode": _normalise_motion(am.motion(float(u_bar), complex(lam[k]))), "all": lam}
 
 
 def _normalise_motion(x) -> np.ndarray:

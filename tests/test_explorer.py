@@ -212,7 +212,7 @@ def test_reduced_velocity_slider(explorer, analysis):
         assert np.min(np.abs(lam - z)) < 1e-9
         ref = branch_state(am, locus, u, b)["eigenvalue"]
         assert z == pytest.approx(ref, abs=1e-12)
-        # its eigenvector [h/c, alpha] (inverse iteration in the explorer) against scipy's eigenvectors
+        # its eigenvector [h/c, alpha] (inverse iteration, AeroelasticModel.motion) against scipy's eigenvectors
         lam_v, X = am.eigen(u, vectors=True)
         j = int(np.argmin(np.abs(lam_v - z)))
         np.testing.assert_allclose(ex.vg_now["mode"], _normalise_motion(X[:, j]), rtol=1e-8, atol=1e-10)
