@@ -117,7 +117,8 @@ class FlutterCase:
     locus: RootLocus = field(repr=False)
     flutter: FlutterPoint | None
     timings: dict
-    shifts: tuple = ()  # the shift of every model built (the last is the one of ``rom``)
+    shifts: tuple = ()  # the shifts of the tuning that gave ``rom`` (the last is its own; a discarded first model
+    #                     about a neighbour's frequency is not listed)
     steady_from: float | None = None  # Mach number of the NeighbourStart whose steady flow Newton started from
 
 
