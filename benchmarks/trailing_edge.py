@@ -34,14 +34,15 @@ each over the spacings.
 Measured 2026-12-24 (129x51, R 10; h0 0.02, 0.01, 0.005 (the default), 0.0025, 0.00125; c_l):
 
     NACA 0012          entropy model                            equal speed    vorticity      Euler (h0 0.02, 0.005)
-    M 0.85, alpha 1    0.3217 0.4248 0.4960 0.5396 0.5657 (76 %)  0.6147-0.6312  0.4230-0.4366  0.3798, 0.3875
-    M 0.8, alpha 1.25  0.2488 0.3076 0.3581 0.3949 0.4191 (68 %)  0.5117-0.5157  0.3209-0.3435  -, 0.3587
-    M 0.75, alpha 2    0.3732 0.4082 0.4370 0.4576 0.4705 (26 %)  0.5135-0.5157  0.4106-0.4243  0.4279, 0.4377
+    M 0.85, alpha 1    0.3217 0.4248 0.4960 0.5396 0.5657 (76 %)  0.6147-0.6312  0.3754-0.4082  0.3798, 0.3875
+    M 0.8, alpha 1.25  0.2488 0.3076 0.3581 0.3949 0.4191 (68 %)  0.5117-0.5157  0.3154-0.3407  -, 0.3587
+    M 0.75, alpha 2    0.3732 0.4082 0.4370 0.4576 0.4705 (26 %)  0.5135-0.5157  0.4073-0.4216  0.4279, 0.4377
 
 (in brackets: how far apart the largest and the smallest are; the exact form: M 0.85 0.4314-0.4434, M 0.75
 0.4125-0.4250). From h0 0.005 to 0.02 the Euler solution loses 2 % of its lift, the entropy model 35 % and 15 %
-(M 0.85, M 0.75), the vorticity model gains 0.7 % and 1.8 %. Over all five spacings the equal-speed row moves by
-2.7 % (M 0.85) and under 1 %, the vorticity model by 3.2 %, 7.0 % and 3.3 %, the exact form by 3 %, the entropy model
+(M 0.85, M 0.75), the vorticity model gains 4.5 % and 1.9 %. Over all five spacings the equal-speed row moves by
+2.7 % (M 0.85) and under 1 %, the vorticity model (its shock factors per edge, since 2026-12-24; at M 0.85 and h0
+0.01 Newton's method stalls at 3e-8) by 8.4 %, 7.7 % and 3.5 %, the exact form by 3 %, the entropy model
 by 26-76 %: its agreement with Euler at M 0.8 and M 0.75 holds at the default spacing only. At M 0.75 it goes on to
 0.4779, 0.4816, 0.4831 at h0 0.000625, 0.0003125, 0.00015625 (the cells then longer than tall: their length along
 the wall, set by ni, takes over). Refining both directions together keeps the shape: 257x101 moves the entropy
@@ -136,9 +137,13 @@ def main(argv=None) -> int:
         (s, a), (s2, b) = row
         ent.append(s.cl if s else np.nan)
         eq.append(s2.cl if s2 else np.nan)
-        v = solve_steady(grid, args.mach, args.alpha, shock_model="vorticity")
-        vo.append(v.cl)
-        c = f"{v.cl:.4f} {[round(x['x'], 3) for x in v.surface.shocks()]}"
+        try:
+            v = solve_steady(grid, args.mach, args.alpha, shock_model="vorticity")
+            vo.append(v.cl)
+            c = f"{v.cl:.4f} {[round(x['x'], 3) for x in v.surface.shocks()]}"
+        except ConvergenceError as err:
+            vo.append(np.nan)
+            c = f"no convergence ({str(err)[:40]}...)"
         line = f"  {h0:8.5f} {te_aspect(grid):8.2f}  {a:<30} {(b.split()[0]):<12} {c:<30}"
         if args.exact and s is not None:
             cl, sh = exact_form(s)

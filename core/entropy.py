@@ -29,7 +29,17 @@ velocity, since a direction's upstream neighbour changes only where its weight v
 wy M_uy^2. Through a
 shock, where the Mach number falls element by element from M1 > 1 to below 1, the factors multiply to pi(M1^2); they
 are 1 wherever the flow expands or is subsonic, so P is carried unchanged along the streamlines behind the shock,
-past the trailing edge and down the wake. Beyond the outer circle the upstream value is the free stream's, 1; at the
+past the trailing edge and down the wake. That holds along a single chain of elements; where the chain mixes two
+upstream elements at different stages of the shock (the shock oblique to the grid lines, or the cells so flat that
+the weight of the wall-normal neighbour is large) the mixed Mach number breaks the telescoping. The vorticity model
+therefore takes the factors per edge (:func:`factors`, ``per_edge``),
+
+    P_e = (1 - LEAK) (wx_e fx_e P_ux + wy_e fy_e P_uy) + LEAK,     fx_e = min(1, pi(M_ux^2) / pi(M_e^2)), fy_e alike,
+
+so that P_e is a weighted mean over the discrete paths from upstream of each path's own product, which telescopes
+to pi of that path's peak Mach number. Measured (NACA 0012, M 0.85, alpha 1, 129x51): c_l 0.3908 against the
+mixed factor's 0.4329 and the same-grid Euler solution's 0.3875 (docs/validation.md). The entropy model keeps the
+mixed factor, with which its figures were measured. Beyond the outer circle the upstream value is the free stream's, 1; at the
 wall (no inflow) the element's own. LEAK = 1e-8 mixes a trace of free-stream total pressure into every element,
 which keeps the equations regular where two elements are each other's upstream (a stagnation point) and leaves
 P = 1 exactly in a flow without shocks. P is a function of the potential: the equations ``(I - L) P = c`` are solved
@@ -52,9 +62,9 @@ pressure the speed at which it has the pressure of the potential's isentropic fl
 isentropic one of q, everywhere. The velocity is rotational where f varies across the streamlines (the edges of the
 total-pressure layers: Crocco's vorticity, to first order in ln P the streamwise form of the Clebsch term
 ln P grad eta), the pressure is continuous across the wake, and the Kutta row is equal speed (equal pressure). The
-local Mach number of the transport's factor and of the upwinding switch stays that of q, so that P is the same
-linear function of the potential as in the entropy model. Measured: its lift moves by 3-7 % over wall spacings
-0.02-0.00125 at 129x51, where the entropy model's moves by 26-76 % (the entropy model's equal-pressure Kutta row
+local Mach number of the transport's factors and of the upwinding switch stays that of q, so that P depends on the
+potential only through the transport, as in the entropy model (whose factor is the mixed one). Measured: its lift moves by 3.5-8.4 % over wall
+spacings 0.02-0.00125 at 129x51, where the entropy model's moves by 26-76 % (the entropy model's equal-pressure Kutta row
 depends on where the trailing-edge elements' centroids lie; docs/validation.md).
 
 Every function is complex-step safe (the branches compare real parts).
@@ -136,12 +146,26 @@ def _upstream_mach2(m2, m2x, m2y, wx, wy, missing):
     return wx * m2x + wy * np.where(missing, m2, m2y)
 
 
-def inflow(m2, m2x, m2y, wx, wy, missing, Px, Py, gamma):
-    """(1 - LEAK) f (wx Px + wy Py): the part of an element's transport equation that comes from upstream, from the
-    Mach numbers squared of the element and of its upstream elements ux, uy (``missing``: uy does not exist), the
-    weights and the upstream total pressures (:meth:`Transport.upstream`). Complex-step safe."""
+def factors(m2, m2x, m2y, wx, wy, missing, gamma, per_edge: bool = False):
+    """(fx, fy): the shares of total pressure an element keeps from its upstream elements ux and uy, from the Mach
+    numbers squared of the element and of ux, uy (``missing``: uy does not exist, its Mach number taken as the
+    element's own). Mixed (the entropy model): fx = fy = min(1, pi(Mu^2) / pi(M^2)), Mu^2 = wx M_ux^2 + wy M_uy^2.
+    Per edge (``per_edge``, the vorticity model): fx = min(1, pi(M_ux^2) / pi(M^2)), fy likewise with uy, so that the
+    factors telescope along every discrete path through a shock to pi of that path's own peak Mach number.
+    Complex-step safe."""
+    if per_edge:
+        return factor(m2, m2x, gamma), factor(m2, np.where(missing, m2, m2y), gamma)
     f = factor(m2, _upstream_mach2(m2, m2x, m2y, wx, wy, missing), gamma)
-    return (1.0 - LEAK) * f * (wx * Px + wy * Py)
+    return f, f
+
+
+def inflow(m2, m2x, m2y, wx, wy, missing, Px, Py, gamma, per_edge: bool = False):
+    """(1 - LEAK) (wx fx Px + wy fy Py): the part of an element's transport equation that comes from upstream, from
+    the Mach numbers squared of the element and of its upstream elements ux, uy (``missing``: uy does not exist), the
+    weights, the upstream total pressures (:meth:`Transport.upstream`) and the production rule (:func:`factors`).
+    Complex-step safe."""
+    fx, fy = factors(m2, m2x, m2y, wx, wy, missing, gamma, per_edge)
+    return (1.0 - LEAK) * (wx * fx * Px + wy * fy * Py)
 
 
 F2_MIN = 1e-4  # the vorticity model's least f^2 (a stream that could not reach the pressure would stop)
@@ -173,31 +197,33 @@ def kutta_row(temp_u, temp_l, ptot_u, ptot_l, gamma, c):
 
 @dataclass(frozen=True)
 class Transport:
-    """The transport equations of one state, ``P_e - (1 - LEAK) f_e (wx_e Pt_ux + wy_e Pt_uy) - LEAK = 0``, with
-    Pt_u = P_u, except for a missing neighbour: the free stream (1) beyond the outer circle, P_e itself (no inflow)
-    at the wall. Fields: f, ux, uy, wx, wy (ne,) and the masks ``outer`` (uy beyond the outer circle) and ``wall``
-    (uy beyond the wall)."""
+    """The transport equations of one state, ``P_e - (1 - LEAK) (wx_e fx_e Pt_ux + wy_e fy_e Pt_uy) - LEAK = 0``,
+    with Pt_u = P_u, except for a missing neighbour: the free stream (1) beyond the outer circle, P_e itself (no
+    inflow) at the wall. Fields: fx, fy (the factors of :func:`factors`), ux, uy, wx, wy (ne,), the masks ``outer``
+    (uy beyond the outer circle) and ``wall`` (uy beyond the wall), and the production rule ``per_edge``."""
 
-    f: np.ndarray
+    fx: np.ndarray
+    fy: np.ndarray
     ux: np.ndarray
     uy: np.ndarray
     wx: np.ndarray
     wy: np.ndarray
     outer: np.ndarray
     wall: np.ndarray
+    per_edge: bool = False
 
     def matrix(self):
         """(I - L, c): the matrix (ne x ne, CSC) and right-hand side of the transport equations for P."""
-        ne = self.f.size
+        ne = self.fx.size
         e = np.arange(ne)
-        g = (1.0 - LEAK) * self.f
+        gx, gy = (1.0 - LEAK) * self.fx, (1.0 - LEAK) * self.fy
         cy = np.where(self.outer | self.wall, e, self.uy)
-        vy = np.where(self.outer, 0.0, g * self.wy)
+        vy = np.where(self.outer, 0.0, gy * self.wy)
         rows = np.concatenate([e, e, e])
         cols = np.concatenate([e, self.ux, cy])
-        vals = np.concatenate([np.ones(ne, dtype=g.dtype), -g * self.wx, -vy])
+        vals = np.concatenate([np.ones(ne, dtype=gx.dtype), -gx * self.wx, -vy])
         A = sp.csr_matrix((vals, (rows, cols)), shape=(ne, ne)).tocsc()
-        c = LEAK + np.where(self.outer, g * self.wy, 0.0)
+        c = LEAK + np.where(self.outer, gy * self.wy, 0.0)
         return A, c
 
     @property
@@ -211,7 +237,7 @@ class Transport:
         return P[self.ux], np.where(self.outer, 1.0, np.where(self.wall, P, P[self.uy]))
 
 
-def transport(q, mach2, t_xi, t_eta, nbr, h, gamma: float) -> Transport:
+def transport(q, mach2, t_xi, t_eta, nbr, h, gamma: float, per_edge: bool = False) -> Transport:
     """The transport equations of a state: velocities ``q`` (ne, 2) and Mach numbers squared ``mach2`` at the
     centroids, the grid directions, the candidate neighbours and their distances of
     core.full_potential.Discretisation."""
@@ -219,13 +245,13 @@ def transport(q, mach2, t_xi, t_eta, nbr, h, gamma: float) -> Transport:
     e = np.arange(mach2.size)
     missing = uy == e
     outer = missing & (nbr[:, 3] == e) & (nbr[:, 2] != e)  # uy is j + 1 on the outer ring
-    m_up = _upstream_mach2(mach2, mach2[ux], mach2[uy], wx, wy, missing)
-    return Transport(factor(mach2, m_up, gamma), ux, uy, wx, wy, outer, missing & ~outer)
+    fx, fy = factors(mach2, mach2[ux], mach2[uy], wx, wy, missing, gamma, per_edge)
+    return Transport(fx, fy, ux, uy, wx, wy, outer, missing & ~outer, per_edge)
 
 
 def solve_transport(tr: Transport) -> np.ndarray:
     """P (ne,) of the transport equations (a sparse LU); exactly 1 when no element loses total pressure."""
-    if not np.any(np.real(tr.f) < 1.0):
-        return np.ones(tr.f.size, dtype=tr.f.dtype)
+    if not (np.any(np.real(tr.fx) < 1.0) or np.any(np.real(tr.fy) < 1.0)):
+        return np.ones(tr.fx.size, dtype=tr.fx.dtype)
     A, c = tr.matrix()
     return spla.spsolve(A, c)

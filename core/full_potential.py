@@ -338,7 +338,7 @@ def element_state(disc: Discretisation, U: np.ndarray, flow: FlowCondition, up_k
     up = disc.nbr[np.arange(disc.ne), up_k]
     ptot, tr = 1.0, None
     if flow.entropy:
-        tr = transport(q, mach2, disc.t_xi, disc.t_eta, disc.nbr, disc.h_nbr, flow.gamma)
+        tr = transport(q, mach2, disc.t_xi, disc.t_eta, disc.nbr, disc.h_nbr, flow.gamma, flow.vorticity)
         ptot = solve_transport(tr)
         rho = model_density(q2, temp, ptot, flow)
     sel_own = np.real(mach2) >= np.real(mach2[up])
@@ -508,7 +508,7 @@ def _transport_local(disc: Discretisation, flow: FlowCondition, phi3: np.ndarray
     q2 = q[..., 0] ** 2 + q[..., 1] ** 2
     m2 = local_mach2(q2, flow.mach, flow.gamma)
     _, _, wx, wy = upstream_pair(q[:, 0], disc.t_xi, disc.t_eta, disc.nbr, disc.h_nbr)
-    return -inflow(m2[:, 0], m2[:, 1], m2[:, 2], wx, wy, tr.missing, *Pt, flow.gamma)
+    return -inflow(m2[:, 0], m2[:, 1], m2[:, 2], wx, wy, tr.missing, *Pt, flow.gamma, tr.per_edge)
 
 
 def newton_matrix(disc: Discretisation, U: np.ndarray, flow: FlowCondition, state=None) -> sp.csr_matrix:

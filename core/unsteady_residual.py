@@ -227,7 +227,7 @@ class UnsteadySystem:
         _, _, wx, wy = upstream_pair(q - xg, t_xi, t_eta, d.nbr, h)
         m2x = self._centroid_fields(*o_x[:6])[4]
         m2y = self._centroid_fields(*o_y[:6])[4]
-        return -inflow(m2, m2x, m2y, wx, wy, tr.missing, Px, Py, self.flow.gamma)
+        return -inflow(m2, m2x, m2y, wx, wy, tr.missing, Px, Py, self.flow.gamma, tr.per_edge)
 
     def _transport_geometry(self, o_e, o_x, o_y):
         """The transport's grid directions at the centroids and centroid distances (core.entropy.upstream_pair's

@@ -328,8 +328,9 @@ def test_shock_model_dropdown_recomputes_the_case_with_it(explorer):
     ref = solve_steady(an.grid, 0.75, 1.0, shock_model=other)
     assert an.steady.cl == pytest.approx(ref.cl, rel=1e-7)
     # the weak upper shock (M 1.03 ahead of it on this grid) loses total pressure, which the two models take into
-    # the flow differently (the speed behind it, the Kutta row): c_l moves
-    assert abs(an.steady.cl - cl_first) > 1e-5 * abs(cl_first)
+    # the flow differently (the speed behind it, the Kutta row, the shock factors): c_l moves (measured by 6.9e-6 of
+    # itself, 70 times the 1e-7 to which a second solve of the same model repeats it, above)
+    assert abs(an.steady.cl - cl_first) > 1e-6 * abs(cl_first)
     assert ex.readouts["shock_model"] == other and f"{other} shocks" in ex.readouts["case"]
     ex.shock_model_in.value = first
     assert ex.wait_idle(120)
