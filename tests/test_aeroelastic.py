@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 from eigenfoil.core.aeroelastic import (aeroelastic_model, complete_locus, find_flutter, qhat_rom, root_locus,  # noqa: E402
                               vg_from_direct, vg_from_rom)
 from eigenfoil.core.flutter_boundary import BoundarySpec, COLUMNS, compute_point, parse_mach, read_rows, run_boundary  # noqa: E402
-from eigenfoil.core.flutter_case import run_case  # noqa: E402
+from eigenfoil.core.flutter_case import default_u_bar, flutter_rom, run_case  # noqa: E402
 from eigenfoil.core.geometry import load_airfoil  # noqa: E402
 from eigenfoil.core.reductors import arnoldi_rom  # noqa: E402
 from eigenfoil.core.typical_section import PRESETS, TypicalSection  # noqa: E402
@@ -82,21 +82,21 @@ def test_root_locus_agrees_with_vg_of_the_same_model_and_of_the_direct_response(
     assert u_locus == pytest.approx(vd.reduced_velocity, rel=5e-3)
 
 
-@pytest.mark.parametrize("mach", [0.75, 0.8])
-def test_isogai_37_and_181_states_agree_with_the_direct_vg(mach):
-    """Issue 5: NACA 64A010, alpha = 1 deg, Isogai case A, 129x51: the root loci of the Arnoldi-Ritz models with 37
-    and 181 states (shift tuned to the flutter frequency, core.flutter_case) and V-g from the direct response (a second
-    method on the full-order aerodynamics) give the same flutter u_bar within 0.5%. Measured (benchmarks/flutter.py
-    agreement): 37 states -0.006% / +0.008%, 181 states 0.000% (M = 0.75 / 0.8); about the paper's fixed shift
-    0.5 + 0.5j the 37-state model is +3.46% / -2.05% off."""
-    c37 = run_case("naca64a010", mach, 1.0, states=37)
-    c181 = run_case("naca64a010", mach, 1.0, states=181)
-    vd = vg_from_direct(c181.ops, c181.section, np.linspace(0.05, 1.0, 20))
-    assert vd.found and c37.flutter is not None and c181.flutter is not None
+def test_isogai_37_and_181_states_agree_with_the_direct_vg():
+    """Issue 5: NACA 64A010, M = 0.75, alpha = 1 deg, Isogai case A, 129x51: the root loci of the Arnoldi-Ritz models
+    with 37 and 181 states (shift tuned to the flutter frequency, core.flutter_case; both of the same linearised
+    flow) and V-g from the direct response (a second method on the full-order aerodynamics) give the same flutter
+    u_bar within 0.5%. Measured (benchmarks/flutter.py agreement): 37 states -0.006%, 181 states 0.000%; about the
+    paper's fixed shift 0.5 + 0.5j the 37-state model is +3.46% off. (In the transonic dip, M 0.8-0.87, the tuned
+    37-state models against V-g: tests/test_entropy.py.)"""
+    c37 = run_case("naca64a010", 0.75, 1.0, states=37)
+    _, _, loc181, _, _ = flutter_rom(c37.ops, c37.section, 181, "auto", default_u_bar(c37.section))
+    vd = vg_from_direct(c37.ops, c37.section, np.linspace(0.05, 1.0, 20))
+    assert vd.found and c37.flutter is not None and loc181.flutter is not None
     assert len(c37.shifts) >= 2  # the shift was tuned
-    for c in (c37, c181):
-        assert c.flutter.reduced_velocity == pytest.approx(vd.reduced_velocity, rel=5e-3), c.rom.n_states
-        assert c.flutter.omega_bar == pytest.approx(vd.omega_bar, rel=5e-3)
+    for f in (c37.flutter, loc181.flutter):
+        assert f.reduced_velocity == pytest.approx(vd.reduced_velocity, rel=5e-3)
+        assert f.omega_bar == pytest.approx(vd.omega_bar, rel=5e-3)
 
 
 def test_flutter_mode_solves_the_harmonic_equations(theodorsen_case):

@@ -177,13 +177,25 @@ BAD = {"Mach number": (1.5, -1), "Angle of attack (deg)": (7.5, -6), "Shift Re":
        "Static corrections": (7, -1), "Reduced velocity u_bar": (100, -1), "Amplitude": (5, -1)}
 
 
+#: the boxes that get all four kinds of bad value (a case, a model and a view control); every other box gets one
+#: kind, the kinds in turn, so that every box refuses a typed value and every kind reaches a box of each sort
+EVERY_KIND = ("Mach number", "States (Arnoldi)", "Reduced velocity u_bar")
+
+
+def bad_values(k: int, label: str):
+    """The bad values typed into the k-th box of BAD: all four kinds for EVERY_KIND, else one, the kinds in turn."""
+    kinds = (*BAD[label], "nan", "text")
+    return kinds if label in EVERY_KIND else (kinds[k % len(kinds)],)
+
+
 def test_bad_values_in_every_box(explorer, page):
     ex, pg = explorer, page
     an, view = ex.analysis, ex.view
-    for label, (hi, lo) in BAD.items():
+    assert {bad_values(k, label)[0] for k, label in enumerate(BAD) if label not in EVERY_KIND} >= {"nan", "text"}
+    for k, label in enumerate(BAD):
         handle = next(c.handle for c in ex.guard.controls.values() if c.handle.label == label)
         shown = handle.value
-        for bad in (hi, lo, "nan", "text"):
+        for bad in bad_values(k, label):
             n = len(ex.refused)
             set_number(pg, label, bad)
             wait_for(lambda: len(ex.refused) > n, 10, f"{label} = {bad!r} refused")

@@ -21,13 +21,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.sparse.linalg as spla
 
 pytest.importorskip("viser")
 pytest.importorskip("trimesh")
 
 from eigenfoil.core import aeroelastic as ae  # noqa: E402
 from eigenfoil.core.conventions import SHOCK_MODELS  # noqa: E402
-from eigenfoil.core.eigenmodes import QuadraticPencil, blas_threads, count, eigenmodes  # noqa: E402
+from eigenfoil.core.eigenmodes import QuadraticPencil, blas_threads  # noqa: E402
 from eigenfoil.core.reductors import arnoldi_rom, eigenmode_rom  # noqa: E402
 from eigenfoil.explorer.analysis import METHODS, MODE_RADIUS, Analysis, CaseSpec, RomSpec, _normalise_motion, \
     branch_state, u_bar_grid, vg_omegas
@@ -242,9 +243,14 @@ def test_eigenmode_method_modes_and_corrections(explorer, analysis):
     m = ex.view.model
     assert m.kind == "eigenmode" and m.info["n_modes"] == 30 and m.info["n_corrections"] == 2
     P, b, d = api_inputs(analysis)
-    sp = eigenmodes(P, region=count(30), sigma=0.5 + 0.5j, left=True)
-    np.testing.assert_allclose(np.sort_complex(m.info["eigenvalues"]), np.sort_complex(sp.eigenvalues),
+    # the 30 eigenvalues nearest the shift by a second method: ARPACK (scipy's eigs) on the shift-inverted pencil
+    s = 0.5 + 0.5j
+    theta = spla.eigs(P.factor(s).linear_operator(), k=30, which="LM", return_eigenvectors=False, tol=1e-12)
+    np.testing.assert_allclose(np.sort_complex(m.info["eigenvalues"]), np.sort_complex(s + 1 / theta),
                                rtol=1e-7, atol=1e-8)
+    # the model is the API's eigenmode model of the explorer's spectrum (its left and right vectors)
+    sp = ex.analysis.cached_spectrum(s, 30)
+    assert sp is not None and len(sp) == 30
     rom = eigenmode_rom(P, b, spectrum=sp, n_corrections=2, T=analysis.ops.T0, T1=analysis.ops.T1, d=d)
     w = analysis.omega_direct
     np.testing.assert_allclose(m.outputs(w), rom.outputs(w), rtol=1e-6, atol=1e-8)
