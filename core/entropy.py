@@ -36,13 +36,13 @@ therefore takes the factors per edge (:func:`factors`, ``per_edge``),
 
     P_e = (1 - LEAK) (wx_e fx_e P_ux + wy_e fy_e P_uy) + LEAK,     fx_e = min(1, pi(M_ux^2) / pi(M_e^2)), fy_e alike,
 
-so that P_e is a weighted mean over the discrete paths from upstream of each path's own product, which telescopes
-to pi of that path's peak Mach number. Measured (NACA 0012, M 0.85, alpha 1, 129x51): c_l 0.3908 against the
-mixed factor's 0.4329 and the same-grid Euler solution's 0.3875 (docs/validation.md). The entropy model keeps the
-mixed factor, with which its figures were measured. Beyond the outer circle the upstream value is the free stream's, 1; at the
-wall (no inflow) the element's own. LEAK = 1e-8 mixes a trace of free-stream total pressure into every element,
-which keeps the equations regular where two elements are each other's upstream (a stagnation point) and leaves
-P = 1 exactly in a flow without shocks. P is a function of the potential: the equations ``(I - L) P = c`` are solved
+so that P_e is a weighted mean over the discrete paths from upstream of each path's own product, which telescopes to
+pi of that path's peak Mach number. Measured (NACA 0012, M 0.85, alpha 1, 129x51): c_l 0.3908 against the mixed
+factor's 0.4329 and the same-grid Euler solution's 0.3875 (docs/validation.md). The entropy model keeps the mixed
+factor, with which its figures were measured. Beyond the outer circle the upstream value is the free stream's, 1; at
+the wall (no inflow) the element's own. LEAK = 1e-8 mixes a trace of free-stream total pressure into every element,
+which keeps the equations regular where two elements are each other's upstream (a stagnation point) and leaves P = 1
+exactly in a flow without shocks. P is a function of the potential: the equations ``(I - L) P = c`` are solved
 exactly (a sparse LU) for every state, and Newton's method of core.steady eliminates P exactly too (the bordered
 matrix of core.full_potential.newton_matrix). The local Mach number of the factor is the velocity over the speed of
 sound, i.e. the shocks are taken as normal to the flow (the airfoils' transonic shocks are nearly so), and the flow
@@ -60,12 +60,12 @@ pressure the speed at which it has the pressure of the potential's isentropic fl
 (:func:`speed_ratio2`, kept at F2_MIN or above), so that the mass flux is rho f grad Phi with rho = P T_f^(1/(gamma-1))
 = P^((gamma-1)/gamma) T^(1/(gamma-1)) (:func:`vorticity_density`), and the pressure is T^(gamma/(gamma-1)), the
 isentropic one of q, everywhere. The velocity is rotational where f varies across the streamlines (the edges of the
-total-pressure layers: Crocco's vorticity, to first order in ln P the streamwise form of the Clebsch term
-ln P grad eta), the pressure is continuous across the wake, and the Kutta row is equal speed (equal pressure). The
-local Mach number of the transport's factors and of the upwinding switch stays that of q, so that P depends on the
-potential only through the transport, as in the entropy model (whose factor is the mixed one). Measured: its lift moves by 3.5-8.4 % over wall
-spacings 0.02-0.00125 at 129x51, where the entropy model's moves by 26-76 % (the entropy model's equal-pressure Kutta row
-depends on where the trailing-edge elements' centroids lie; docs/validation.md).
+total-pressure layers: Crocco's vorticity, to first order in ln P the streamwise form of the Clebsch term ln P grad
+eta), the pressure is continuous across the wake, and the Kutta row is equal speed (equal pressure). The local Mach
+number of the transport's factors and of the upwinding switch stays that of q, so that P depends on the potential
+only through the transport, as in the entropy model (whose factor is the mixed one). Measured: its lift moves by
+3.5-8.4 % over wall spacings 0.02-0.00125 at 129x51, where the entropy model's moves by 26-76 % (the entropy model's
+equal-pressure Kutta row depends on where the trailing-edge elements' centroids lie; docs/validation.md).
 
 Every function is complex-step safe (the branches compare real parts).
 """
