@@ -194,8 +194,8 @@ def test_tuned_37_state_flutter_in_the_dip_agrees_with_the_direct_vg():
     frequency (0.35; at M 0.84 until the transport moved with the grid, where it now shows with the vorticity
     model); a tuning that followed such a crossing ended up to 8 % off (docs/validation.md). The tuned models leave
     aerodynamic crossings far from their shift's frequency out (core.aeroelastic.root_locus's aero_window) and list
-    them."""
-    from eigenfoil.core.aeroelastic import vg_from_direct
+    them: a locus of the same model without the window takes such a crossing as its flutter point."""
+    from eigenfoil.core.aeroelastic import root_locus, vg_from_direct
     from eigenfoil.core.flutter_case import run_case
 
     case = run_case("naca64a010", 0.83, 1.0, states=37, steady_options={"shock_model": "entropy"})
@@ -204,7 +204,14 @@ def test_tuned_37_state_flutter_in_the_dip_agrees_with_the_direct_vg():
     assert case.flutter.reduced_velocity == pytest.approx(vd.reduced_velocity, rel=3e-3)
     assert case.flutter.omega_bar == pytest.approx(vd.omega_bar, rel=5e-3)
     low = [i for i in case.locus.ignored if i["reason"].startswith("aerodynamic branch")]
-    assert low and all(i["omega_bar"] < vd.omega_bar / 2 for i in low)  # left out, and listed
+    assert all(i["omega_bar"] < vd.omega_bar / 2 for i in low)  # only crossings far from the flutter frequency
+    # the same model without the window: its first crossing, if it is such a low one, is one the window left out and
+    # listed (whether the 37-state model shows it depends on the rounding: with 2 OpenBLAS threads it does, at
+    # omega_bar 0.094, with 1 it does not)
+    free = root_locus(case.model, case.locus.u_bar, stop_at_flutter=True)
+    if free.flutter is not None and free.flutter.omega_bar < vd.omega_bar / 2:
+        assert any(abs(i["omega_bar"] - free.flutter.omega_bar) < 1e-3 * vd.omega_bar for i in low), (free.flutter,
+                                                                                                      low)
 
 
 def test_vorticity_model_tuned_37_state_flutter_agrees_with_the_direct_vg():
