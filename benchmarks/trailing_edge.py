@@ -106,6 +106,16 @@ def exact_form(base) -> tuple[float, list]:
     return sl.cl, [round(v["x"], 3) for v in sl.shocks()]
 
 
+def cold_start(grid, args, model: str):
+    """(the SteadyFlow of the case on ``grid`` with this shock model from a cold start, or None; its c_l and shocks,
+    or why it did not converge, as printed)."""
+    try:
+        flow = solve_steady(grid, args.mach, args.alpha, shock_model=model)
+    except ConvergenceError as err:
+        return None, f"no convergence ({str(err)[:40]}...)"
+    return flow, f"{flow.cl:.4f} {[round(x['x'], 3) for x in flow.surface.shocks()]}"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     add_case_arguments(ap)
@@ -125,25 +135,14 @@ def main(argv=None) -> int:
     ent, eq, vo, ex = [], [], [], []
     for h0 in spacings:
         grid = make_ogrid(airfoil, ni, nj, 10.0, wall_spacing=h0)
-        row = []
-        for kutta in ("pressure", "speed"):
-            use(kutta)
-            try:
-                s = solve_steady(grid, args.mach, args.alpha, shock_model="entropy")
-                row.append((s, f"{s.cl:.4f} {[round(v['x'], 3) for v in s.surface.shocks()]}"))
-            except ConvergenceError as err:
-                row.append((None, f"no convergence ({str(err)[:40]}...)"))
         use("pressure")
-        (s, a), (s2, b) = row
-        ent.append(s.cl if s else np.nan)
-        eq.append(s2.cl if s2 else np.nan)
-        try:
-            v = solve_steady(grid, args.mach, args.alpha, shock_model="vorticity")
-            vo.append(v.cl)
-            c = f"{v.cl:.4f} {[round(x['x'], 3) for x in v.surface.shocks()]}"
-        except ConvergenceError as err:
-            vo.append(np.nan)
-            c = f"no convergence ({str(err)[:40]}...)"
+        s, a = cold_start(grid, args, "entropy")
+        use("speed")
+        s2, b = cold_start(grid, args, "entropy")
+        use("pressure")
+        v, c = cold_start(grid, args, "vorticity")
+        for values, flow in ((ent, s), (eq, s2), (vo, v)):
+            values.append(flow.cl if flow else np.nan)
         line = f"  {h0:8.5f} {te_aspect(grid):8.2f}  {a:<30} {(b.split()[0]):<12} {c:<30}"
         if args.exact and s is not None:
             cl, sh = exact_form(s)

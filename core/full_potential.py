@@ -455,7 +455,7 @@ def jacobian(disc: Discretisation, U: np.ndarray, flow: FlowCondition, state=Non
 def entropy_blocks(disc: Discretisation, st: ElementState, flow: FlowCondition):
     """The entropy model's border of the Newton matrix, for the state ``st``: (R_P, T_U, T_P) with R_P = dR/dP
     ((n+1) x ne: the density's and the Kutta row's dependence on the total-pressure ratio), T_U and T_P = I - L the
-    derivatives of the transport equations ``t = P - (1 - LEAK) f (wx P_ux + wy P_uy) - LEAK`` (:mod:`core.entropy`)
+    derivatives of the transport equations ``t = P - (1 - LEAK) (wx fx P_ux + wy fy P_uy) - LEAK`` (:mod:`core.entropy`)
     with respect to U and P. Entries are stored for every element (zeros included), so the pattern changes only with
     the upwind directions."""
     tr = st.transport
@@ -479,7 +479,7 @@ def entropy_blocks(disc: Discretisation, st: ElementState, flow: FlowCondition):
     kutta_p = [-1.0 / (k * flow.c * st.ptot[eu]), 1.0 / (k * flow.c * st.ptot[el])]
     vals = np.concatenate([vals, kutta_p if flow.pressure_kutta else [0.0, 0.0]])
     R_P = sp.csr_matrix((vals, (rows, cols)), shape=(n1, ne))
-    # transport rows t_e = P_e - (1 - LEAK) f_e (wx Pt_ux + wy Pt_uy) - LEAK: their dependence on the potential of
+    # transport rows t_e = P_e - (1 - LEAK) (wx fx Pt_ux + wy fy Pt_uy) - LEAK: their dependence on the potential of
     # the element and of its two upstream elements, by the complex step of each of the 12 local values
     slots = np.stack([e, tr.ux, tr.uy], axis=1)  # (ne, 3)
     base = st.phi_e[slots]  # (ne, 3, 4)
@@ -500,7 +500,7 @@ def entropy_blocks(disc: Discretisation, st: ElementState, flow: FlowCondition):
 
 
 def _transport_local(disc: Discretisation, flow: FlowCondition, phi3: np.ndarray, tr: Transport, Pt):
-    """-(1 - LEAK) f (wx Pt_x + wy Pt_y) of every element from the potential of the element and of its two upstream
+    """-(1 - LEAK) (wx fx Pt_x + wy fy Pt_y) of every element from the potential of the element and of its two upstream
     elements ``phi3`` (ne, 3, 4), the upstream selection of ``tr`` kept and the upstream total pressures ``Pt``
     (Px, Py) fixed: the part of the transport equations that depends on the potential."""
     idx = np.stack([np.arange(disc.ne), tr.ux, tr.uy], axis=1)

@@ -45,10 +45,11 @@ factors eliminate its auxiliary unknowns before the LU; with it the flutter poin
 Entropy shock model (``steady.flow.shock_model == "entropy"`` with a shock in the mean flow, :mod:`core.entropy`): the
 total-pressure ratio P of every element is an unknown, after all the others (``v = [... ; P]``, :attr:`UnsteadySystem.p_index`).
 Density and pressure carry it (rho P in K and M, p = P T^(gamma/(gamma-1)) in the Kutta row, equal pressure, and in
-the loads), and its rows are the transport equations of the steady model, quasi-steady: P - (1 - LEAK) f (wx Px +
-wy Py) - LEAK = 0 with the unsteady relative Mach numbers and velocities (the upstream elements of the mean flow, the
-grid directions and centroid distances of the moving grid, so that P moves with the airfoil: the pitch response at
-omega = 0 is then the steady lift slope to 0.02 %, 0.45 % when they were the mean grid's), so
+the loads), and its rows are the transport equations of the steady model, quasi-steady: P - (1 - LEAK) (wx fx Px
++ wy fy Py) - LEAK = 0 (core.entropy.factors: mixed, or per edge for the vorticity model) with the unsteady relative
+Mach numbers and velocities (the upstream elements of the mean flow, the grid directions and centroid distances of
+the moving grid, so that P moves with the airfoil: the pitch response at omega = 0 is then the steady lift slope to
+0.02 %, 0.45 % when they were the mean grid's), so
 that the entropy behind a moving shock follows it in phase (no convection lag: its error is of the order of omega_bar
 times the convection time from the shock to the trailing edge). These rows have no A1 or A2 part. Without a shock
 in the mean flow P = 1 and the operators are the isentropic ones. The vorticity model (``"vorticity"``) has the

@@ -216,7 +216,7 @@ class UnsteadySystem:
         return own, up
 
     def _transport_local(self, o_e, o_x, o_y, Px, Py):
-        """-(1 - LEAK) f (wx Px + wy Py) per element (core.entropy), from the values of the element ``o_e`` and of its
+        """-(1 - LEAK) (wx fx Px + wy fy Py) per element (core.entropy), from the values of the element ``o_e`` and of its
         two upstream elements ``o_x``, ``o_y`` (tuples as :meth:`_gather`'s, the upstream selection of the mean flow,
         the weights of the velocity relative to the grid), with their total pressures Px, Py."""
         tr = self.transport
@@ -245,7 +245,7 @@ class UnsteadySystem:
         return (*elements.centroid_directions(o_e[2], o_e[3]), h)
 
     def _transport_rows(self, own):
-        """The transport equations of the entropy model, P - (1 - LEAK) f (wx Px + wy Py) - LEAK, per element."""
+        """The transport equations of the shock model, P - (1 - LEAK) (wx fx Px + wy fy Py) - LEAK, per element."""
         tr = self.transport
         P = own[6]
         pick = lambda idx: tuple(a[idx] for a in own)  # noqa: E731
