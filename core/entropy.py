@@ -65,7 +65,10 @@ eta), the pressure is continuous across the wake, and the Kutta row is equal spe
 number of the transport's factors and of the upwinding switch stays that of q, so that P depends on the potential
 only through the transport, as in the entropy model (whose factor is the mixed one). Measured: its lift moves by
 3.5-8.4 % over wall spacings 0.02-0.00125 at 129x51, where the entropy model's moves by 26-76 % (the entropy model's
-equal-pressure Kutta row depends on where the trailing-edge elements' centroids lie; docs/validation.md).
+equal-pressure Kutta row depends on where the trailing-edge elements' centroids lie; docs/validation.md). Its
+strong-shock lift does not converge under refinement (NACA 0012, M 0.85: 0.3908, 0.3712, 0.3445 on 129x51, 257x101,
+513x201; Euler 0.3875, 0.3808, 0.3886): the contrast of f across the slip line at a finite-angle trailing edge sets the
+Kutta condition's circulation and grows as the corner elements shrink (benchmarks/grid_refinement.py).
 
 Every function is complex-step safe (the branches compare real parts).
 """
