@@ -118,7 +118,7 @@ def main(argv=None) -> int:
     ap.add_argument("--plain-within", type=float, default=None, metavar="R",
                     help="experiment: the vorticity model's f = 1 within R chords of the trailing edge")
     ap.add_argument("--euler", action="store_true",
-                    help="also the Euler equations (core.references.euler) on each grid: 129x51 ~3 min, 513x201 ~25 min")
+                    help="also the Euler equations (core.references.euler) on each grid: 129x51 ~20 s, 513x201 ~25 min")
     ap.add_argument("--no-subsonic", action="store_true", help="leave out the isentropic M 0.5 block")
     args = ap.parse_args(argv)
     grids = [parse_grid(g) for g in args.grids.split(",")]
