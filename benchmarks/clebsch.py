@@ -83,7 +83,7 @@ from eigenfoil.core.geometry import load_airfoil
 from eigenfoil.core.grid import make_ogrid, parse_grid
 from eigenfoil.core.loads import SurfaceLoads, wall_velocity
 from eigenfoil.core.steady import solve_steady
-from timing import add_case_arguments  # benchmarks/timing.py, beside this script
+from timing import add_case_arguments, euler_shocks  # benchmarks/timing.py, beside this script
 
 H = 1e-30  # complex step
 PERIOD = 8  # colouring period in i and j (divides the 128 or 64 elements around)
@@ -397,7 +397,7 @@ def compare_euler(base, sl: SurfaceLoads, form: str) -> None:
 
     g, flow = base.disc.grid, base.flow
     e = solve_euler(g.x, g.y, flow.mach, flow.alpha_deg)
-    sh = " / ".join("-" if v is None else f"{v:.3f}" for v in (e.upper_shock, e.lower_shock))
+    sh = euler_shocks(e)
     print(f"  Euler, same grid: c_l {e.cl:.4f}, shocks {sh} "
           f"({e.iterations} iterations, {e.drop:.1f} orders); entropy model {base.cl / e.cl:.3f} of it, "
           f"{form} {sl.cl / e.cl:.3f}" if abs(e.cl) > 1e-6 else f"  Euler, same grid: c_l {e.cl:.4f}", flush=True)

@@ -51,7 +51,7 @@ from eigenfoil.core.geometry import load_airfoil
 from eigenfoil.core.grid import make_ogrid, parse_grid
 from eigenfoil.core import steady
 from eigenfoil.core.steady import ConvergenceError, solve_steady
-from timing import add_case_arguments  # benchmarks/timing.py, beside this script
+from timing import add_case_arguments, euler_shocks  # benchmarks/timing.py, beside this script
 
 _SPEED_RATIO2 = entropy.speed_ratio2
 _MODEL_DENSITY, _DISCRETISE = fp.model_density, steady.discretise
@@ -159,7 +159,7 @@ def main(argv=None) -> int:
             grid = make_ogrid(airfoil, ni, nj, 10.0)
             e = solve_euler(grid.x, grid.y, args.mach, args.alpha, iters=200000, max_seconds=4000.0)
             change = "" if last is None else f" ({100 * (e.cl / last - 1):+.1f} %)"
-            sh = " / ".join("-" if v is None else f"{v:.3f}" for v in (e.upper_shock, e.lower_shock))
+            sh = euler_shocks(e)
             print(f"  {f'{ni}x{nj}':>8}: c_l {e.cl:.4f}{change:<10} shocks {sh}  ({e.drop:.1f} orders, {e.iterations} "
                   f"iterations; {time.perf_counter() - t0:.0f} s)", flush=True)
             last = e.cl

@@ -1,6 +1,6 @@
 """What the benchmark scripts share: the median wall time of repeated calls (the machine is shared and noisy, so
-every figure is a median, and every comparison a ratio measured in the same run), and the case arguments of the
-shock-model experiments."""
+every figure is a median, and every comparison a ratio measured in the same run), the case arguments of the
+shock-model experiments and how they print an Euler solution's shocks."""
 from __future__ import annotations
 
 import statistics
@@ -33,3 +33,8 @@ def add_case_arguments(ap, mach: float = 0.85, alpha: float = 1.0, grid: str = "
     ap.add_argument("--mach", type=float, default=mach)
     ap.add_argument("--alpha", type=float, default=alpha)
     ap.add_argument("--grid", default=grid)
+
+
+def euler_shocks(solution) -> str:
+    """An Euler solution's shocks as 'upper / lower' (x/c to 3 digits, '-' where a surface has none)."""
+    return " / ".join("-" if v is None else f"{v:.3f}" for v in (solution.upper_shock, solution.lower_shock))

@@ -60,7 +60,7 @@ from eigenfoil.core import full_potential as fp
 from eigenfoil.core.geometry import load_airfoil
 from eigenfoil.core.grid import make_ogrid, parse_grid
 from eigenfoil.core.steady import ConvergenceError, solve_steady
-from timing import add_case_arguments  # benchmarks/timing.py, beside this script
+from timing import add_case_arguments, euler_shocks  # benchmarks/timing.py, beside this script
 
 _KUTTA_ROW, _ENTROPY_BLOCKS = fp.kutta_row, fp.entropy_blocks
 
@@ -164,7 +164,7 @@ def main(argv=None) -> int:
             except FloatingPointError as err:
                 print(f"  Euler, h0 {h0:g}: {err}")
                 continue
-            sh = " / ".join("-" if v is None else f"{v:.3f}" for v in (e.upper_shock, e.lower_shock))
+            sh = euler_shocks(e)
             print(f"  Euler, h0 {h0:g}: c_l {e.cl:.4f}, shocks {sh} ({e.drop:.1f} orders; "
                   f"{time.perf_counter() - t0:.0f} s)", flush=True)
     return 0
