@@ -35,7 +35,8 @@ Measured 2026-12-24 (2 cores; c_l, its change against the grid before, and in th
     --plain-within 0.02         0.4659          0.4602 (-1.2 %)
     Euler (core.references)     0.3875          0.3808 (-1.7 %)         0.3886 (+2.0 %)
 
-(--mach, --alpha for the other cases; 513x201 takes 2-7 min with the vorticity model. The Euler row: ``--euler``,
+(--mach, --alpha for the other cases; 513x201 takes 2-7 min with the vorticity model, 257x101 with --plain-within
+0.005 about 5 min (Newton needs many more steps). The Euler row: ``--euler``,
 core.references.euler.solve_euler on the same grids, 513x201 in 1455 s.)
 """
 from __future__ import annotations
@@ -50,8 +51,7 @@ from eigenfoil.core.conventions import SHOCK_MODELS
 from eigenfoil.core.geometry import load_airfoil
 from eigenfoil.core.grid import make_ogrid, parse_grid
 from eigenfoil.core import steady
-from eigenfoil.core.steady import ConvergenceError, solve_steady
-from timing import add_case_arguments, euler_shocks  # benchmarks/timing.py, beside this script
+from timing import add_case_arguments, cold_start, euler_shocks, shock_list  # benchmarks/timing.py, beside this script
 
 _SPEED_RATIO2 = entropy.speed_ratio2
 _MODEL_DENSITY, _DISCRETISE = fp.model_density, steady.discretise
@@ -80,10 +80,8 @@ def plain_within(radius: float | None) -> None:
 
     def discretise(grid):
         disc = _DISCRETISE(grid)
-        x, y = grid.x, grid.y
-        xc = 0.25 * (x[:-1, :-1] + x[1:, :-1] + x[:-1, 1:] + x[1:, 1:]).ravel()
-        yc = 0.25 * (y[:-1, :-1] + y[1:, :-1] + y[:-1, 1:] + y[1:, 1:]).ravel()
-        near[disc.ne] = np.hypot(xc - x[0, 0], yc - y[0, 0]) < radius
+        edge = grid.x[0, 0], grid.y[0, 0]
+        near[disc.ne] = np.hypot(disc.xe.mean(axis=1) - edge[0], disc.ye.mean(axis=1) - edge[1]) < radius
         return disc
 
     def model_density(q2, temp, ptot, flow):
@@ -99,7 +97,7 @@ def plain_within(radius: float | None) -> None:
 
 def trailing_edge(flow, ni: int, nj: int) -> str:
     """The speeds in the corner element, the one above it and the one ahead of it, and f^2 in the corner."""
-    st = fp.element_state(flow.disc, np.array(flow.U), flow.flow)
+    st = flow.state
     q = np.sqrt(np.real(st.q2)).reshape(ni - 1, nj - 1)
     text = f"q {q[0, 0]:.3f} {q[0, 1]:.3f} {q[1, 0]:.3f}"
     if flow.flow.entropy:
@@ -137,16 +135,14 @@ def main(argv=None) -> int:
         last = None
         for ni, nj in grids:
             grid = make_ogrid(airfoil, ni, nj, 10.0)
-            try:
-                flow = solve_steady(grid, mach, alpha, shock_model=model)
-            except ConvergenceError as err:
-                print(f"  {f'{ni}x{nj}':>8}: no convergence ({str(err)[:60]}...)", flush=True)
+            flow, text = cold_start(grid, mach, alpha, model)
+            if flow is None:
+                print(f"  {f'{ni}x{nj}':>8}: {text}", flush=True)
                 last = None
                 continue
             change = "" if last is None else f" ({100 * (flow.cl / last - 1):+.1f} %)"
-            shocks = [round(s["x"], 3) for s in flow.surface.shocks()]
-            print(f"  {f'{ni}x{nj}':>8}: c_l {flow.cl:.4f}{change:<10} shocks {shocks}  trailing edge "
-                  f"{trailing_edge(flow, ni, nj)}  ({time.perf_counter() - t0:.0f} s)", flush=True)
+            print(f"  {f'{ni}x{nj}':>8}: c_l {flow.cl:.4f}{change:<10} shocks {shock_list(flow.surface)}  "
+                  f"trailing edge {trailing_edge(flow, ni, nj)}  ({time.perf_counter() - t0:.0f} s)", flush=True)
             last = flow.cl
     floor_speed(None)
     plain_within(None)

@@ -1,6 +1,6 @@
 """What the benchmark scripts share: the median wall time of repeated calls (the machine is shared and noisy, so
 every figure is a median, and every comparison a ratio measured in the same run), the case arguments of the
-shock-model experiments and how they print an Euler solution's shocks."""
+shock-model experiments, their cold starts and how they print shock positions."""
 from __future__ import annotations
 
 import statistics
@@ -38,3 +38,20 @@ def add_case_arguments(ap, mach: float = 0.85, alpha: float = 1.0, grid: str = "
 def euler_shocks(solution) -> str:
     """An Euler solution's shocks as 'upper / lower' (x/c to 3 digits, '-' where a surface has none)."""
     return " / ".join("-" if v is None else f"{v:.3f}" for v in (solution.upper_shock, solution.lower_shock))
+
+
+def shock_list(surface) -> list:
+    """The shocks of a core.loads.SurfaceLoads as a list of x/c to 3 digits, upper surface first."""
+    return [round(s["x"], 3) for s in surface.shocks()]
+
+
+def cold_start(grid, mach: float, alpha: float, model: str):
+    """(the core.steady.SteadyFlow of the case on ``grid`` with this shock model from a cold start, or None; its c_l
+    and shocks, or why it did not converge, as printed)."""
+    from eigenfoil.core.steady import ConvergenceError, solve_steady  # noqa: PLC0415 (timing itself stays light)
+
+    try:
+        flow = solve_steady(grid, mach, alpha, shock_model=model)
+    except ConvergenceError as err:
+        return None, f"no convergence ({str(err)[:40]}...)"
+    return flow, f"{flow.cl:.4f} {shock_list(flow.surface)}"

@@ -59,8 +59,7 @@ import scipy.sparse as sp
 from eigenfoil.core import full_potential as fp
 from eigenfoil.core.geometry import load_airfoil
 from eigenfoil.core.grid import make_ogrid, parse_grid
-from eigenfoil.core.steady import ConvergenceError, solve_steady
-from timing import add_case_arguments, euler_shocks  # benchmarks/timing.py, beside this script
+from timing import add_case_arguments, cold_start, euler_shocks, shock_list  # benchmarks/timing.py, beside this script
 
 _KUTTA_ROW, _ENTROPY_BLOCKS = fp.kutta_row, fp.entropy_blocks
 
@@ -103,17 +102,7 @@ def exact_form(base) -> tuple[float, list]:
         model.s = s
         X, res, _ = model.newton(X)
     sl = model.loads(X)
-    return sl.cl, [round(v["x"], 3) for v in sl.shocks()]
-
-
-def cold_start(grid, args, model: str):
-    """(the SteadyFlow of the case on ``grid`` with this shock model from a cold start, or None; its c_l and shocks,
-    or why it did not converge, as printed)."""
-    try:
-        flow = solve_steady(grid, args.mach, args.alpha, shock_model=model)
-    except ConvergenceError as err:
-        return None, f"no convergence ({str(err)[:40]}...)"
-    return flow, f"{flow.cl:.4f} {[round(x['x'], 3) for x in flow.surface.shocks()]}"
+    return sl.cl, shock_list(sl)
 
 
 def main(argv=None) -> int:
@@ -136,11 +125,11 @@ def main(argv=None) -> int:
     for h0 in spacings:
         grid = make_ogrid(airfoil, ni, nj, 10.0, wall_spacing=h0)
         use("pressure")
-        s, a = cold_start(grid, args, "entropy")
+        s, a = cold_start(grid, args.mach, args.alpha, "entropy")
         use("speed")
-        s2, b = cold_start(grid, args, "entropy")
+        s2, b = cold_start(grid, args.mach, args.alpha, "entropy")
         use("pressure")
-        v, c = cold_start(grid, args, "vorticity")
+        v, c = cold_start(grid, args.mach, args.alpha, "vorticity")
         for values, flow in ((ent, s), (eq, s2), (vo, v)):
             values.append(flow.cl if flow else np.nan)
         line = f"  {h0:8.5f} {te_aspect(grid):8.2f}  {a:<30} {(b.split()[0]):<12} {c:<30}"

@@ -216,9 +216,9 @@ class UnsteadySystem:
         return own, up
 
     def _transport_local(self, o_e, o_x, o_y, Px, Py):
-        """-(1 - LEAK) (wx fx Px + wy fy Py) per element (core.entropy), from the values of the element ``o_e`` and of its
-        two upstream elements ``o_x``, ``o_y`` (tuples as :meth:`_gather`'s, the upstream selection of the mean flow,
-        the weights of the velocity relative to the grid), with their total pressures Px, Py."""
+        """-(1 - LEAK) (wx fx Px + wy fy Py) per element (core.entropy), from the values of the element ``o_e`` and of
+        its two upstream elements ``o_x``, ``o_y`` (tuples as :meth:`_gather`'s, the upstream selection of the mean
+        flow, the weights of the velocity relative to the grid), with their total pressures Px, Py."""
         tr = self.transport
         d = self.disc
         q, _, _, _, m2 = self._centroid_fields(*o_e[:6])
