@@ -24,6 +24,10 @@
 * Trailing edges: one whose base (Airfoil.te_thickness, chords) is at most SHARP_TE is sharp; a thicker base is blunt,
   closed by the grid at its midpoint (docs/validation.md: the non-isentropic models' lift then changes with the grid).
 * Typical sections by name: SECTION_PRESETS (their parameters: core.typical_section.PRESETS).
+* Free-stream Mach numbers: MIN_MACH < M < 1 (below MIN_MACH the flow is incompressible to round-off, and a^2 =
+  1/M^2 swamps the residual).
+* Remarks about an input that changes nothing but should be known (a coordinate file turned onto the x axis, a far
+  field chosen for a method): warnings of class Note, one ``eigenfoil: note: ...`` line each on the command line.
 * Ranges of values in one word (--mach, --omega): ``start:stop:count``, inclusive as numpy.linspace, the count an
   integer >= 2 (count_range) -- never a step.
 """
@@ -33,7 +37,7 @@ import math
 
 __all__ = ["MOTIONS", "OUTPUTS", "ROM_METHODS", "ROM_ALIASES", "ROM_NAMES", "rom_method", "FAR_FIELDS", "EIGEN_FAR_FIELD",
            "far_field_name", "SHOCK_MODELS", "SHOCK_MODEL_HELP", "count_range", "DEFAULT_STATES", "MIN_STATES",
-           "check_states", "SECTION_PRESETS", "SHARP_TE"]
+           "check_states", "SECTION_PRESETS", "SHARP_TE", "MIN_MACH", "Note"]
 
 MOTIONS = ("plunge", "pitch")
 OUTPUTS = ("cl", "cm")
@@ -101,6 +105,14 @@ def check_states(states) -> int:
 #: The names of core.typical_section.PRESETS, the default first (here, without numpy, for the command line's help).
 SECTION_PRESETS = ("isogai-a", "theodorsen-check")
 SHARP_TE = 1e-9  # chords: the largest trailing-edge base that counts as a sharp edge
+#: The lowest free-stream Mach number solved: the incompressible limit is reached well above it (c_l of NACA 0012 at
+#: 1 deg on 33x13 is the same to 4 digits at M 1e-3 and 1e-6), and at 1e-7 round-off already moves c_l by 2 %.
+MIN_MACH = 1e-3
+
+
+class Note(UserWarning):
+    """A remark about an input that the command line prints as one ``eigenfoil: note: ...`` line on stderr (the
+    work goes on): something was read or chosen differently from what the input may suggest."""
 
 
 def count_range(spec: str, most: int, noun: str = "values") -> tuple[float, float, int]:

@@ -43,7 +43,7 @@ from .airfoil_rom import DEFAULT_STATES
 from .conventions import FAR_FIELDS, SHOCK_MODELS, count_range, far_field_name
 from .eigenmodes import blas_threads
 from .entropy import check_shock_model
-from .files import atomic_write
+from .files import atomic_write, file_lock
 from .flutter_case import NEIGHBOUR_MACH, NeighbourStart, check_shift_or_auto, resolve_section, run_case
 from .full_potential import check_condition
 from .geometry import Airfoil, load_airfoil
@@ -381,7 +381,7 @@ def connect(scheduler: str | None, workers: int, n_tasks: int):
 
 
 def run_boundary(case: BoundarySpec, machs, path, scheduler: str | None = None, workers: int | None = None,
-                 progress=None, neighbours: bool = True) -> list[dict]:
+                 progress=None, neighbours: bool = True, on_wait=None) -> list[dict]:
     """Compute the flutter boundary at the Mach numbers ``machs`` into the CSV ``path``.
 
     Finished points already in the file (status other than 'error') are skipped; the others are computed serially
@@ -392,7 +392,17 @@ def run_boundary(case: BoundarySpec, machs, path, scheduler: str | None = None, 
     core.flutter_case.NeighbourStart; the chains of _chains on workers); False computes every point from a cold
     start, independently (the rows agree to about 1e-5 relative: the tolerance of the shift tuning).
     Returns all rows of the boundary (sorted). ValueError for a file of another boundary; SchedulerError when the
-    cluster cannot be reached."""
+    cluster cannot be reached. The file is locked for the whole run (core.files.file_lock, the sidecar NAME.lock):
+    a second run on the same file waits for the first (``on_wait()`` is called when it starts waiting), then reads
+    its rows and computes only what is still missing, so every point is in the file once."""
+    if path is None:
+        return _run_boundary(case, machs, path, scheduler, workers, progress, neighbours)
+    with file_lock(path, on_wait):
+        return _run_boundary(case, machs, path, scheduler, workers, progress, neighbours)
+
+
+def _run_boundary(case: BoundarySpec, machs, path, scheduler, workers, progress, neighbours) -> list[dict]:
+    """run_boundary, the file (if any) locked by the caller."""
     machs = [float(m) for m in machs]
     existing = _check_existing(path, case) if path is not None else []
     done = {round(float(r["mach"]), 12): r for r in existing if r["status"] not in RETRY_STATUSES}

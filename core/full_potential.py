@@ -41,7 +41,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import elements
-from .conventions import SHOCK_MODELS
+from .conventions import MIN_MACH, SHOCK_MODELS
 from .entropy import (
     F2_MIN,
     Transport,
@@ -73,6 +73,10 @@ def check_condition(mach, alpha_deg=0.0) -> None:
             raise ValueError(f"mach must be a finite number, got {m}")
         if not 0.0 < m < 1.0:
             raise ValueError(f"free-stream Mach number must be between 0 and 1 (exclusive), got {m}")
+        if m < MIN_MACH:
+            raise ValueError(f"free-stream Mach number {m:g} is below {MIN_MACH:g}, where the flow is already "
+                             f"incompressible (a^2 = 1/M^2 swamps the residual below it): use M = {MIN_MACH:g} for the "
+                             "incompressible flow")
     if not np.isfinite(alpha_deg):
         raise ValueError(f"alpha_deg must be a finite number, got {alpha_deg}")
     if abs(alpha_deg) > MAX_ALPHA:

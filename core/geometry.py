@@ -19,6 +19,8 @@ from __future__ import annotations
 import math
 import os
 import re
+import stat
+import warnings
 from dataclasses import dataclass
 from functools import cached_property
 from importlib import resources
@@ -26,6 +28,8 @@ from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import CubicSpline
+
+from .conventions import Note
 
 __all__ = [
     "AirfoilError",
@@ -39,6 +43,14 @@ __all__ = [
 
 #: Fewest contour points accepted from a file (and by :class:`Airfoil`).
 MIN_POINTS = 10
+#: Largest coordinate file read (bytes): a Selig file of 5000 points is about 150 kB; anything bigger is not one, and
+#: is refused before it is read (a device such as /dev/zero, or a FIFO, is refused as not a regular file).
+MAX_FILE_BYTES = 2_000_000
+#: Most contour points accepted from a file: the self-intersection check compares every pair of segments.
+MAX_POINTS = 5000
+#: A file whose chord line is turned by more than this (degrees) from the x axis is turned onto it with a note
+#: (core.conventions.Note): --alpha is then measured from the file's chord line, not from its x axis.
+ROTATION_NOTE_DEG = 0.5
 #: Tolerance (in chords) on the normalisation checked by :class:`Airfoil`.
 _NORM_TOL = 1e-9
 _TWO_PI = 2.0 * math.pi
@@ -327,18 +339,41 @@ def _parse_pair(line: str) -> tuple[float, float] | None:
         return None
 
 
-def _read_rows(path: Path) -> tuple[str | None, np.ndarray, np.ndarray]:
-    """Title (or None) and the numeric rows (N, 2) with their 1-based line numbers."""
+def _read_text(path: Path) -> str:
+    """The text of a coordinate file, checked before it is read: a regular file (not a directory, a device such as
+    /dev/zero or a FIFO, which would block or never end) of at most MAX_FILE_BYTES, read with that cap; AirfoilError
+    (one line) otherwise."""
     try:
-        text = path.read_text(encoding="utf-8")
+        info = os.stat(path)
     except FileNotFoundError:
         raise AirfoilError(f"{path}: airfoil file not found") from None
-    except IsADirectoryError:
-        raise AirfoilError(f"{path}: is a directory, not an airfoil file") from None
-    except UnicodeDecodeError:
-        raise AirfoilError(f"{path}: not a UTF-8 text file") from None
     except OSError as exc:
         raise AirfoilError(f"{path}: cannot read airfoil file ({exc.strerror or exc})") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise AirfoilError(f"{path}: is a directory, not an airfoil file")
+    if not stat.S_ISREG(info.st_mode):
+        kind = ("a FIFO" if stat.S_ISFIFO(info.st_mode) else "a device" if stat.S_ISCHR(info.st_mode)
+                or stat.S_ISBLK(info.st_mode) else "a socket" if stat.S_ISSOCK(info.st_mode) else "not a file")
+        raise AirfoilError(f"{path}: {kind}, not a regular airfoil file")
+    if info.st_size > MAX_FILE_BYTES:
+        raise AirfoilError(f"{path}: {info.st_size / 1e6:.1f} MB, larger than any coordinate file (at most "
+                           f"{MAX_FILE_BYTES / 1e6:g} MB)")
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise AirfoilError(f"{path}: cannot read airfoil file ({exc.strerror or exc})") from None
+    if len(data) > MAX_FILE_BYTES:  # it grew after the stat
+        raise AirfoilError(f"{path}: larger than any coordinate file (at most {MAX_FILE_BYTES / 1e6:g} MB)")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise AirfoilError(f"{path}: not a UTF-8 text file") from None
+
+
+def _read_rows(path: Path) -> tuple[str | None, np.ndarray, np.ndarray]:
+    """Title (or None) and the numeric rows (N, 2) with their 1-based line numbers."""
+    text = _read_text(path)
     title, rows, lines = None, [], []
     for lineno, raw in enumerate(text.splitlines(), start=1):
         line = raw.split("#", 1)[0].strip()
@@ -365,6 +400,25 @@ def _lednicer_counts(rows: np.ndarray) -> tuple[int, int] | None:
         return None
     nu, nl = int(a), int(b)
     return (nu, nl) if nu + nl == rows.shape[0] - 1 else None
+
+
+def _miscounted_lednicer(rows: np.ndarray) -> str | None:
+    """The reason a file whose first row looks like a Lednicer count line ('61. 61.': two integers >= 2, far outside
+    the contour of the other rows) does not match its points, else None."""
+    if rows.shape[0] < 3 or _lednicer_counts(rows) is not None:
+        return None
+    a, b = rows[0]
+    rest = rows[1:]
+    if not (np.isfinite(a) and np.isfinite(b)) or a < 2 or b < 2 or a != round(a) or b != round(b):
+        return None
+    if not np.all(np.isfinite(rest)):
+        return None
+    extent = max(float(np.ptp(rest[:, 0])), float(np.ptp(rest[:, 1])), 1e-300)
+    if max(abs(a - rest[:, 0].mean()), abs(b - rest[:, 1].mean())) < 3 * extent:
+        return None
+    return (f"the first numeric line ({a:g} {b:g}) reads as a Lednicer count line ({int(a)} upper + {int(b)} lower "
+            f"= {int(a) + int(b)} points), but {rest.shape[0]} points follow it; correct the counts (or drop the line "
+            "for a Selig file)")
 
 
 def _first_self_intersection(x: np.ndarray, y: np.ndarray):
@@ -414,6 +468,15 @@ def _normalise(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return (c * dx + s * dy) / chord, (c * dy - s * dx) / chord
 
 
+def _max_thickness(x: np.ndarray, y: np.ndarray, i_le: int) -> float:
+    """The largest distance in y between the two sides of a normalised contour split at ``i_le`` (each side sorted
+    by x and interpolated at the other's abscissae): near 0 for a flat plate or a camber line traced twice."""
+    sides = [(x[: i_le + 1], y[: i_le + 1]), (x[i_le:], y[i_le:])]
+    (xu, yu), (xl, yl) = [(a[np.argsort(a, kind="stable")], b[np.argsort(a, kind="stable")]) for a, b in sides]
+    xs = np.concatenate((xu, xl))
+    return float(np.max(np.abs(np.interp(xs, xu, yu) - np.interp(xs, xl, yl))))
+
+
 def read_coordinates(path, name: str | None = None) -> Airfoil:
     """Read a Selig or Lednicer coordinate file and normalise it (lengths in chords).
 
@@ -445,10 +508,15 @@ def read_coordinates(path, name: str | None = None) -> Airfoil:
         pts = np.vstack((upper[::-1], lower))
         row_lines = np.concatenate((lines[1 : 1 + nu][::-1], lines[1 + nu :][-lower.shape[0] :]))
     else:
+        miscount = _miscounted_lednicer(rows)
+        if miscount is not None:
+            raise AirfoilError(f"{path}: {miscount}")
         pts, row_lines = rows, lines
     n = pts.shape[0]
     if n < MIN_POINTS:
         raise AirfoilError(f"{path}: only {n} coordinate points (at least {MIN_POINTS} needed)")
+    if n > MAX_POINTS:
+        raise AirfoilError(f"{path}: {n} coordinate points, more than {MAX_POINTS} (resample the contour)")
     bad = np.flatnonzero(~np.all(np.isfinite(pts), axis=1))
     if bad.size:
         raise AirfoilError(f"{path}, line {row_lines[bad[0]]}: non-finite coordinate")
@@ -465,6 +533,11 @@ def read_coordinates(path, name: str | None = None) -> Airfoil:
             f"{path}: duplicate consecutive points at lines {row_lines[k]} and "
             f"{row_lines[k + 1]} ({x[k]:.6g}, {y[k]:.6g})"
         )
+    i_far = int(np.argmax(np.hypot(x - 0.5 * (x[0] + x[-1]), y - 0.5 * (y[0] + y[-1]))))  # the LE of _normalise
+    thickness = _max_thickness(*_normalise(x, y), i_far)
+    if thickness < 1e-4:  # chords: a NACA 0001 is 0.01 thick
+        raise AirfoilError(f"{path}: zero thickness (at most {thickness:.2g} chords between the surfaces: a flat plate "
+                           "or a camber line traced twice); the O-grid needs a section with thickness, e.g. naca0002")
     cross = _first_self_intersection(x, y)
     if cross is not None:
         i, j = cross
@@ -473,6 +546,7 @@ def read_coordinates(path, name: str | None = None) -> Airfoil:
             f"crosses lines {row_lines[j]}-{row_lines[j + 1]})"
         )
 
+    turned = math.degrees(math.atan2(0.5 * (y[0] + y[-1]) - y[i_far], 0.5 * (x[0] + x[-1]) - x[i_far]))
     x, y = _normalise(x, y)
     area2 = np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))  # shoelace, closed polygon
     if area2 < 0.0:  # clockwise: lower surface first
@@ -489,6 +563,10 @@ def read_coordinates(path, name: str | None = None) -> Airfoil:
         foil._spline  # validate single-valued surfaces now, with the file named
     except AirfoilError as exc:
         raise AirfoilError(f"{path}: {exc}") from None
+    if abs(turned) > ROTATION_NOTE_DEG and name is None:  # (the bundled files, named, are turned by 0.1 deg or less)
+        warnings.warn(Note(f"{path}: the chord line (leading edge to trailing-edge midpoint) is at {turned:.2f} deg "
+                           "to the file's x axis; the contour is turned onto the x axis, so --alpha is measured from "
+                           "the chord line"), stacklevel=2)
     return foil
 
 

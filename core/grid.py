@@ -19,6 +19,7 @@ from a first spacing ``wall_spacing`` at the wall (smooth geometric growth).
 """
 from __future__ import annotations
 
+import resource
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -26,7 +27,7 @@ from scipy.optimize import brentq
 
 from .geometry import Airfoil, resample
 
-__all__ = ["OGrid", "make_ogrid", "parse_grid", "blending", "GridError"]
+__all__ = ["OGrid", "make_ogrid", "parse_grid", "blending", "GridError", "MAX_NODES", "memory_estimate"]
 
 
 class GridError(ValueError):
@@ -34,6 +35,39 @@ class GridError(ValueError):
 
 
 MIN_NI, MIN_NJ = 17, 5
+#: Most grid nodes accepted (1025x401 is 411 025): checked before anything is allocated, with the memory estimate.
+MAX_NODES = 420_000
+#: Peak memory of a solve per grid node (bytes) and of the interpreter with numpy and scipy: measured peak RSS of
+#: ``eigenfoil response`` at one frequency (the sparse LU of the linearised system with the layer) was 114, 173 and
+#: 404 MB on 65x25, 129x51 and 257x101, about 12 kB per node above 100 MB; 16 kB leaves room for the models.
+BYTES_PER_NODE = 16_000
+BASE_BYTES = 100_000_000
+
+
+def memory_estimate(ni: int, nj: int) -> float:
+    """The estimated peak memory (bytes) of a linearised solve on an ni x nj grid (BYTES_PER_NODE, BASE_BYTES)."""
+    return BASE_BYTES + BYTES_PER_NODE * float(ni) * float(nj)
+
+
+def available_memory() -> float | None:
+    """The memory available to a new allocation (bytes): MemAvailable of /proc/meminfo, capped by RLIMIT_AS; None
+    when neither is known."""
+    found = []
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    found.append(float(line.split()[1]) * 1024)
+                    break
+    except OSError:
+        pass
+    try:
+        soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+        if soft != resource.RLIM_INFINITY:
+            found.append(float(soft))
+    except (ValueError, OSError):
+        pass
+    return min(found) if found else None
 
 
 @dataclass(frozen=True)
@@ -134,6 +168,15 @@ def check_grid_size(ni: int, nj: int) -> None:
         raise GridError(f"grid {ni}x{nj} is too small: need at least {MIN_NI} nodes around and {MIN_NJ} outward")
     if (ni - 1) % 2:
         raise GridError(f"grid {ni}x{nj}: the number of nodes around must be odd (129, 257, ...)")
+    nodes = ni * nj
+    need = memory_estimate(ni, nj)
+    if nodes > MAX_NODES:
+        raise GridError(f"grid {ni}x{nj} has {nodes:,} nodes, more than {MAX_NODES:,} (1025x401 is 411,025; a solve "
+                        f"on it would need about {need / 1e9:.3g} GB)")
+    have = available_memory()
+    if have is not None and need > have:
+        raise GridError(f"grid {ni}x{nj} ({nodes:,} nodes) needs about {need / 1e9:.2g} GB of memory, more than the "
+                        f"{have / 1e9:.2g} GB available; use a coarser --grid")
 
 
 def make_ogrid(
@@ -190,7 +233,9 @@ def make_ogrid(
     x[-1], y[-1] = x[0], y[0]
     grid = OGrid(x=x, y=y, t=t, radius=float(radius), airfoil=airfoil)
     if not grid.quality()["all_cells_valid"]:
-        raise GridError("grid generation produced folded cells; try a larger grid or another wall spacing")
+        raise GridError(f"the {ni}x{nj} grid around {airfoil.name} has folded cells (its contour turns faster than "
+                        "the grid lines can follow); try more nodes around (--grid, e.g. 257x51), a smaller --radius "
+                        "or a smoother coordinate file")
     return grid
 
 

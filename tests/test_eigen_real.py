@@ -242,7 +242,9 @@ CASE = ["--airfoil", "naca64a010", "--mach", str(MACH), "--alpha", str(ALPHA), "
 
 @pytest.mark.parametrize("argv, far_field", [
     (["response", "--motion", "pitch", "--omega", "0.5"], "layer"),
-    (["response", "--motion", "pitch", "--omega", "0.5", "--method", "arnoldi", "--states", "12"], "local"),
+    (["response", "--motion", "pitch", "--omega", "0.5", "--method", "arnoldi", "--states", "12"], "layer"),
+    (["response", "--motion", "pitch", "--omega", "0.5", "--method", "arnoldi", "--states", "12", "--far-field",
+      "local"], "local"),
     (["response", "--motion", "pitch", "--omega", "0.5", "--method", "arnoldi", "--states", "12", "--far-field",
       "layer"], "layer"),
     (["response", "--motion", "pitch", "--omega", "0.5", "--method", "eigen", "--circle", "0,0.5,0.5"], "local"),
@@ -251,12 +253,19 @@ CASE = ["--airfoil", "naca64a010", "--mach", str(MACH), "--alpha", str(ALPHA), "
     (["eigen", "--count", "4"], "local"),
 ])
 def test_default_far_field_of_each_analysis(argv, far_field):
-    """The absorbing layer for the direct response; the local far field for the response's reduced-order models and
-    the eigen command (core.conventions.EIGEN_FAR_FIELD); --far-field overrides either. The JSON
-    says which, and its unknowns are those of that far field (the layer adds nodes and auxiliary unknowns)."""
+    """The absorbing layer, the one default of every command (issue 38), for the direct response and the
+    Arnoldi-Ritz model; the local far field (core.conventions.EIGEN_FAR_FIELD) for the methods that compute the
+    eigenmodes of a region (the eigen command, --method eigen), which say so in one note line; --far-field overrides
+    either (the layer with an eigenmode search: a warning line). The JSON says which, and its unknowns are those of
+    that far field (the layer adds nodes and auxiliary unknowns)."""
     case = CASE[:-2]
     code, out, err = run([argv[0], *case, *argv[1:], "--json"])
     assert code == 0, err
+    eigen_search = argv[0] == "eigen" or "eigen" in argv
+    given = "--far-field" in argv
+    assert err.count("eigenfoil: note: far field local") == (eigen_search and not given), err
+    assert err.count("eigenfoil: warning: the eigenmode search on the absorbing layer") == (
+        eigen_search and given and far_field == "layer"), err
     r = json.loads(out)
     assert r["far_field"] == far_field
     assert (r["n_unknowns"] > 446) == (far_field == "layer")

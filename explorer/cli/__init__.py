@@ -1,4 +1,5 @@
-"""The ``eigenfoil`` command line: one module per command, one module of what they share (:mod:`.common`).
+"""The ``eigenfoil`` command line: one module per command, one module of what they share (:mod:`.common`) and one of
+the checks of outputs, far fields, addresses and stdout made before any work (:mod:`.guards`).
 
     eigenfoil steady | response | eigen | flutter | boundary | record [boundary] | view | explore  [--help]
 
@@ -14,7 +15,11 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
+from contextlib import contextmanager
 from typing import Sequence, TextIO
+
+from eigenfoil.core.conventions import Note
 
 from . import boundary, eigen, explore, flutter, record, response, steady, view
 from .common import (
@@ -30,6 +35,7 @@ from .common import (
     one_line,
     parse_omega,
 )
+from .guards import check_stdout
 
 __all__ = ["main", "build_parser", "parse_omega"]
 
@@ -51,6 +57,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@contextmanager
+def notes_to(stderr):
+    """core.conventions.Note warnings raised while a command runs, printed at once as one ``eigenfoil: note: ...``
+    line each on stderr (other warnings as Python shows them)."""
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, Note):
+            if stderr is not None:
+                stderr.write(f"{PROG}: note: {one_line(message)}\n")
+                stderr.flush()
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", Note)
+        warnings.showwarning = show
+        yield
+
+
 def main(argv: Sequence[str] | None = None, stdout: TextIO | None = None, stderr: TextIO | None = None) -> int:
     """Run the command line; returns the exit code (see the module docstring)."""
     stdout = sys.stdout if stdout is None else stdout
@@ -61,15 +87,20 @@ def main(argv: Sequence[str] | None = None, stdout: TextIO | None = None, stderr
             args = parser.parse_args(argv)
         except SystemExit as exc:  # --help / --version
             return exc.code if isinstance(exc.code, int) else EXIT_OK
-        return args.func(args, stdout, stderr)
+        check_stdout(stdout)
+        with notes_to(stderr):
+            return args.func(args, stdout, stderr)
     except InputError as exc:
-        stderr.write(f"{PROG}: error: {one_line(exc)}\n")
+        if stderr is not None:
+            stderr.write(f"{PROG}: error: {one_line(exc)}\n")
         return EXIT_USAGE
     except NoConvergence as exc:
-        stderr.write(f"{PROG}: error: {one_line(exc)}\n")
+        if stderr is not None:
+            stderr.write(f"{PROG}: error: {one_line(exc)}\n")
         return EXIT_NO_CONVERGENCE
     except KeyboardInterrupt:
-        stderr.write(f"\n{PROG}: interrupted\n")
+        if stderr is not None:
+            stderr.write(f"\n{PROG}: interrupted\n")
         return EXIT_INTERRUPTED
     finally:
         # An interrupt that lands inside exec() of a string (dataclasses does that for every class an import

@@ -15,11 +15,11 @@ from __future__ import annotations
 import argparse
 import os
 import time
-from pathlib import Path
 from typing import TextIO
 
 from .common import (
     MAX_RADIUS,
+    PROG,
     InputError,
     add_far_field_argument,
     add_plot_argument,
@@ -37,6 +37,7 @@ from .common import (
     typical_section,
     write_plot_file,
 )
+from .guards import MAX_RESUME_BYTES, check_output_file
 
 SCHEDULER_ENV = "EIGENFOIL_SCHEDULER"
 
@@ -104,11 +105,7 @@ def cmd_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
         make_ogrid(foil, ni, nj, radius)  # grid checks before any work is sent out
     except (AirfoilError, GridError, ValueError) as exc:
         raise InputError(one_line(exc)) from None
-    out = Path(args.output).expanduser()
-    if out.is_dir():
-        raise InputError(f"argument -o: {out} is a directory")
-    if not out.parent.is_dir():
-        raise InputError(f"argument -o: the folder {out.parent} does not exist")
+    out = check_output_file(args.output, "-o", max_existing=MAX_RESUME_BYTES)  # a read-only folder: refused now
     plot = plot_path(args)
     scheduler = args.scheduler or os.environ.get(SCHEDULER_ENV) or None
     case = BoundarySpec(foil, alpha, section, (ni, nj), radius, states, shift, u_max, max_iter=args.max_iter,
@@ -125,12 +122,20 @@ def cmd_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
         if bar:
             bar.show(done, total)
 
+    def waiting():
+        stderr.write(f"{PROG}: note: another run is writing {out}: waiting for it to finish (then only the points "
+                     "still missing are computed)\n")
+        stderr.flush()
+
     try:
-        rows = run_boundary(case, machs, out, scheduler=scheduler, workers=args.workers, progress=progress)
+        rows = run_boundary(case, machs, out, scheduler=scheduler, workers=args.workers, progress=progress,
+                            on_wait=waiting)
     except SchedulerError as exc:
         raise InputError(one_line(exc)) from None
     except ValueError as exc:
         raise InputError(f"argument -o: {one_line(exc)}") from None
+    except OSError as exc:  # the folder or the file became unwritable during the run
+        raise InputError(f"argument -o: cannot write {out}: {exc.strerror or one_line(exc)}") from None
     finally:
         if bar:
             bar.clear()

@@ -187,10 +187,13 @@ def plot_path(args: argparse.Namespace):
         return None
     from eigenfoil.explorer.plot_files import check_plot_path
 
+    from .guards import check_output_file
+
     try:
-        return check_plot_path(args.plot)
+        check_plot_path(args.plot)
     except ValueError as exc:
         raise InputError(f"argument --plot: {one_line(exc)}") from None
+    return check_output_file(args.plot, "--plot")  # a folder that cannot be written: refused now, not after the work
 
 
 def write_plot_file(path, plot) -> None:
@@ -199,8 +202,8 @@ def write_plot_file(path, plot) -> None:
 
     try:
         write_plot(path, plot)
-    except OSError as exc:
-        raise InputError(f"argument --plot: cannot write {path}: {one_line(exc)}") from None
+    except OSError as exc:  # (the temporary file's name is not the user's: say what went wrong with theirs)
+        raise InputError(f"argument --plot: cannot write {path}: {exc.strerror or one_line(exc)}") from None
 
 
 def one_line(exc: BaseException) -> str:
@@ -415,8 +418,11 @@ def emit(args: argparse.Namespace, stdout: TextIO, result: dict, text: Callable[
     """Print a command's result: one JSON object with --json (non-finite numbers as null), else ``text(result)``;
     returns EXIT_OK."""
     result = plain(result)
-    stdout.write((json.dumps(result, allow_nan=False) if args.json else text(result)) + "\n")
-    stdout.flush()
+    try:
+        stdout.write((json.dumps(result, allow_nan=False) if args.json else text(result)) + "\n")
+        stdout.flush()
+    except (OSError, ValueError, AttributeError) as exc:  # a closed pipe or file, a missing stdout
+        raise InputError(f"cannot write the result to standard output ({one_line(exc)})") from None
     return EXIT_OK
 
 
@@ -431,15 +437,17 @@ def no_convergence(case: FlowCase, exc: ConvergenceError) -> NoConvergence:
     target = "" if tol is None else f", target {tol:g}"
     return NoConvergence(
         f"Newton's method did not converge for {case.describe()}: last scaled residual {exc.residual:.3g}{target}, "
-        f"after {steps} Newton step{'' if steps == 1 else 's'}; {convergence_hint(exc)}")
+        f"after {steps} Newton step{'' if steps == 1 else 's'}; {convergence_hint(exc, getattr(case, 'mach', None))}")
 
 
-def convergence_hint(exc: ConvergenceError) -> str:
+def convergence_hint(exc: ConvergenceError, mach: float | None = None) -> str:
     """What to try after a ConvergenceError, in command-line options: the coarser grid of the grid sequence if it
-    converged (a grid of that size has a solution), the flow conditions, the cap on Newton steps."""
+    converged (a grid of that size has a solution), the flow conditions (a lower Mach number only for a flow at
+    ``mach`` above 0.1, or unknown), the cap on Newton steps."""
     g = getattr(exc, "converged_grid", None)
     coarser = f"--grid {g[0]}x{g[1]} (the grid of every other node converged), " if g is not None else ""
-    return f"try {coarser}a lower --mach, a smaller --alpha or a larger --max-iter"
+    lower = "a lower --mach, " if mach is None or mach > 0.1 else ""  # (below 0.1 the flow is incompressible)
+    return f"try {coarser}{lower}a smaller --alpha or a larger --max-iter"
 
 
 def airfoil(spec: str):

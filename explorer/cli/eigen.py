@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from dataclasses import replace
 
 from eigenfoil.core.conventions import EIGEN_FAR_FIELD
 
@@ -37,6 +38,7 @@ from .common import (
     solve_and_linearise,
     warnings_to,
 )
+from .guards import far_field_for
 
 NAME = "eigen"
 HELP = "eigenvalues of the linearised unsteady flow in a region of the complex plane"
@@ -52,7 +54,9 @@ def add_parser(sub) -> None:
     """Register ``eigenfoil eigen`` on the subparsers ``sub``."""
     ep = sub.add_parser(NAME, help=HELP, description=DESCRIPTION, epilog=EPILOG)
     add_case_arguments(ep)
-    add_far_field_argument(ep, EIGEN_FAR_FIELD)
+    add_far_field_argument(ep, None, f"default {EIGEN_FAR_FIELD} here, said in one note line: the eigenmodes of a "
+                           "region cannot be found among the absorbing layer's own modes (layer, the default of every "
+                           "other command, only with a warning)")
     add_shift_argument(ep, "default: the centre of the circle or box, 0 for --count")
     add_region_arguments(ep, required=True, with_count=True)
     ep.add_argument("--json", action="store_true",
@@ -102,6 +106,7 @@ def cmd_eigen(args: argparse.Namespace, stdout, stderr) -> int:
     shift = parse_shift(args.shift)
     region = parse_region(args)
     case = flow_case(args)
+    case = replace(case, far_field=far_field_for(args, stderr, eigen_search=True))
 
     with progress_line(args, stderr) as progress, blas_threads(1):
         flow, ops = solve_and_linearise(case, 0.25, progress)

@@ -20,6 +20,7 @@ from typing import TextIO
 from eigenfoil.core.conventions import DEFAULT_STATES, FAR_FIELDS, MIN_STATES, ROM_ALIASES, ROM_METHODS
 
 from .common import InputError, add_far_field_argument, add_shock_model_argument, airfoil, one_line, states_option
+from .guards import check_host
 
 MAX_EXPLORER_STATES = 160  # the top of the explorer's states slider (explorer/analysis.py PREFETCH_STATES)
 
@@ -69,11 +70,17 @@ def _specs(args):
     from eigenfoil.core.geometry import AirfoilError
     from eigenfoil.core.grid import GridError, parse_grid
 
-    from ..analysis import CaseSpec, RomSpec, section_for
+    from ..analysis import RANGES, CaseSpec, RomSpec, section_for
 
     for name in ("mach", "alpha", "radius"):
         if not math.isfinite(getattr(args, name)):
             raise InputError(f"argument --{name}: must be a finite number, got {getattr(args, name)}")
+    for name, unit in (("mach", ""), ("alpha", " deg")):  # the page's sliders cannot show a value outside them
+        lo, hi = RANGES[name]
+        if not lo <= getattr(args, name) <= hi:
+            raise InputError(f"argument --{name}: the explorer's slider runs from {lo:g} to {hi:g}{unit}, got "
+                             f"{getattr(args, name):g}{unit} (other commands, e.g. eigenfoil flutter, take any value "
+                             "they can solve)")
     try:
         check_condition(args.mach, args.alpha)
         grid = parse_grid(args.grid)
@@ -90,6 +97,7 @@ def _specs(args):
         raise InputError(f"argument --shift: expected RE,IM (two numbers) or auto, got {args.shift!r}") from None
     if not (0 < args.port < 65536):
         raise InputError(f"argument --port: 1..65535, got {args.port}")
+    check_host(args.host, args.port)  # before the server starts: a bad address fails at once
     states = states_option(args.states)
     if states > MAX_EXPLORER_STATES:
         raise InputError(f"argument --states: at most {MAX_EXPLORER_STATES} (the explorer's slider range), got "

@@ -89,6 +89,11 @@ def cmd_flutter(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int
     from eigenfoil.core.eigenmodes import blas_threads
 
     section = typical_section(args)
+    if args.method == "vg":  # V-g solves the direct response: no model, no shift, no u_bar search
+        for opt in ("states", "shift", "u_max"):
+            if getattr(args, opt) is not None:
+                raise InputError(f"argument --{opt.replace('_', '-')}: only with --method rom (V-g uses the direct "
+                                 "response, no reduced-order model)")
     states, shift, u_max = rom_options(args, section)
     omega = _vg_omega(args) if args.method == "vg" else None
     if args.method == "rom" and args.omega is not None:
@@ -103,6 +108,9 @@ def cmd_flutter(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int
             result = _flutter_rom(case, section, states, shift, u_max, args.locus or plot is not None, progress)
         else:
             result = _flutter_vg(case, section, omega, args.locus, progress)
+    if args.method == "rom" and result["states"] < states:
+        stderr.write(f"eigenfoil: note: the Arnoldi-Ritz model kept {result['states']} of the {states} states asked "
+                     "for: the Krylov space of this grid's system ended there\n")
     if plot is not None:
         from eigenfoil.explorer.plot_files import locus_plot
 

@@ -24,9 +24,10 @@ from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import replace
 from typing import TextIO
 
-from eigenfoil.core.conventions import EIGEN_FAR_FIELD
+from eigenfoil.core.conventions import EIGEN_FAR_FIELD, FAR_FIELDS
 
 from .common import (
     EXIT_OK,
@@ -49,6 +50,7 @@ from .common import (
     sigterm_as_interrupt,
     typical_section,
 )
+from .guards import check_output_file, far_field_for, warn_unresolved
 
 DEFAULT_CIRCLE = (0.0, 0.5, 0.8)  # ROM1 of the paper: the eigenvalues within 0.8 of 0.5j
 
@@ -85,7 +87,10 @@ def _add_record_arguments(p, required: bool, boundary: bool = False) -> None:
     p.add_argument("--radius", type=float, default=10.0, metavar="R", help="outer radius in chords (default 10)")
     p.add_argument("--max-iter", type=int, default=None, metavar="N", help="Newton steps per continuation stage")
     add_shock_model_argument(p)
-    add_far_field_argument(p, EIGEN_FAR_FIELD)
+    add_far_field_argument(p, None, f"default {FAR_FIELDS[0]}, as every command; the eigenmodes of a region cannot be "
+                           f"found among the layer's own modes, so without --far-field they are computed on the "
+                           f"{EIGEN_FAR_FIELD} far field, said in one note line"
+                           + ("; --no-eigenmodes keeps the layer" if boundary else ""))
     add_structure_arguments(p)
     add_rom_arguments(p)
     add_region_arguments(p, required=False, with_count=True)
@@ -111,6 +116,8 @@ def _add_record_arguments(p, required: bool, boundary: bool = False) -> None:
         p.add_argument("--phases", type=int, default=16, metavar="P",
                        help="phase steps of each animated mode over one period (default 16)")
     p.add_argument("-o", "--output", metavar="FILE.rrd", help="the recording to write (its folder must exist)")
+    p.add_argument("--force", action="store_true", help="replace the recording if the file exists (without it an "
+                   "existing file is refused)")
     p.add_argument("--serve", action="store_true",
                    help="also stream to a Rerun web viewer on 127.0.0.1 while computing; serve until Ctrl-C")
     add_port_arguments(p)
@@ -150,6 +157,9 @@ def _check_common(args):
         out = R.check_output_path(args.output)
     except R.RecordingError as exc:
         raise InputError(f"argument -o/--output: {exc}") from None
+    check_output_file(args.output, "-o/--output")
+    if out.exists() and not args.force:
+        raise InputError(f"argument -o/--output: {args.output} exists; --force replaces it, or write to another file")
     if args.serve:
         for name, port in (("--port", args.port), ("--grpc-port", args.grpc_port)):
             if not 1 <= port <= 65535:
@@ -191,6 +201,8 @@ def cmd_record(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
     if np.unique(np.round(R.TIMELINE_SCALE * omega)).size != omega.size:
         raise InputError(f"argument --omega: frequencies must differ by at least 1/{R.TIMELINE_SCALE}")
     case_in = flow_case(args)  # checks M, alpha, grid, radius, airfoil; builds the grid once (a cheap check)
+    case_in = replace(case_in, far_field=far_field_for(args, stderr, eigen_search=True))
+    warn_unresolved(omega, case_in.grid, stderr)
 
     t_start = time.perf_counter()
     with sigterm_as_interrupt():
@@ -395,6 +407,9 @@ def cmd_record_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO
         check_condition(machs, case_in.alpha)
     except ValueError as exc:
         raise InputError(f"argument --mach: {one_line(exc)}") from None
+    case_in = replace(case_in, far_field=far_field_for(
+        args, stderr, eigen_search=not args.no_eigenmodes,
+        keep_layer="--no-eigenmodes keeps the layer, the far field of eigenfoil boundary"))
     bcase = BoundarySpec(case_in.foil, case_in.alpha, section, tuple(case_in.grid.shape), case_in.grid.radius, states,
                          shift, u_max, max_iter=args.max_iter, far_field=case_in.far_field,
                          shock_model=case_in.shock_model)

@@ -21,7 +21,7 @@ import math
 from pathlib import Path
 from typing import TextIO
 
-from eigenfoil.core.conventions import DEFAULT_STATES, EIGEN_FAR_FIELD, FAR_FIELDS, MIN_STATES, ROM_ALIASES, rom_method
+from eigenfoil.core.conventions import DEFAULT_STATES, MIN_STATES, ROM_ALIASES, rom_method
 
 from .common import (
     MAX_CORRECTIONS,
@@ -47,6 +47,7 @@ from .common import (
     version,
     warnings_to,
 )
+from .guards import check_output_file, far_field_for, warn_unresolved
 
 NAME = "response"
 HELP = "unsteady frequency response c_l(omega), c_m(omega) to plunge or pitch"
@@ -61,9 +62,8 @@ def add_parser(sub) -> None:
     """Register ``response`` on the subparsers ``sub``."""
     rs = sub.add_parser(NAME, help=HELP, description=DESCRIPTION, epilog=EPILOG)
     add_case_arguments(rs)
-    add_far_field_argument(rs, None, "default layer for --method direct, local for the reduced-order "
-                           "models (the layer's own modes crowd a region near the origin, and a fixed-shift model over "
-                           "the band is far less accurate with them)")
+    add_far_field_argument(rs, None, "default layer, as every command; --method eigen: local, said in one note "
+                           "line (the eigenmodes of a region cannot be found among the layer's own modes)")
     rs.add_argument("--motion", required=True, metavar="pitch|plunge",
                     help="pitch (per radian, nose-up about --axis) or plunge (per unit h/c, positive down)")
     rs.add_argument("--axis", type=float, default=0.25, metavar="X",
@@ -144,7 +144,7 @@ def _model_path(spec: str):
         raise err(f"argument --save-model: {spec!r} is a directory")
     if not path.parent.is_dir():
         raise err(f"argument --save-model: folder {str(path.parent)!r} does not exist")
-    return path
+    return check_output_file(spec, "--save-model")  # a read-only folder: refused before the work
 
 
 MODEL_CONVENTIONS = (
@@ -202,13 +202,13 @@ def cmd_response(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
 
     if args.method != "direct":
         args.method = rom_method(args.method)  # an alias (eigenmode) as its one spelling
-    if args.far_field is None:
-        args.far_field = FAR_FIELDS[0] if args.method == "direct" else EIGEN_FAR_FIELD
     motion, axis = check_motion(args)
     omega = parse_omega(args.omega)
     solve_response = RESPONSE_METHODS[args.method]
     options = response_options(args)
     case = flow_case(args)
+    case = dataclasses.replace(case, far_field=far_field_for(args, stderr, eigen_search=args.method == "eigen"))
+    warn_unresolved(omega, case.grid, stderr)
     # Single-threaded BLAS: the work is sparse LUs and many small dense products, which threaded OpenBLAS makes no
     # faster on an idle machine and 10-100 times slower on a busy one (see core.eigenmodes.blas_threads).
     with progress_line(args, stderr) as progress, blas_threads(1):

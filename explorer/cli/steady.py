@@ -56,10 +56,21 @@ def format_steady(airfoil: str, s: dict) -> str:
         lines.append(("shocks    " if k == 0 else "          ") + f"{sh['surface']:<5} x/c = {sh['x']:.3f}   "
                      f"(M ahead {sh['mach_ahead']:.3f}, {sh['cells']} cells)")
     lines.append(f"Newton    {s['iterations']} steps, residual {s['residual']:.2e}, {s['seconds']:.2f} s")
-    note = blunt_edge_note(s)
-    if note:
-        lines.append(f"note      {note}")
+    for note in (blunt_edge_note(s), negative_drag_note(s)):
+        if note:
+            lines.append(f"note      {note}")
     return "\n".join(lines)
+
+
+def negative_drag_note(s: dict) -> str | None:
+    """The warning for a negative pressure drag around a blunt trailing edge (from SteadyFlow.summary), else None: a
+    potential flow has no separated wake to hold the base pressure, the grid closes the base at its midpoint, and the
+    flow turning round that closure pulls the section forward (a 10 % base gives c_d about -0.05 at M 0.5)."""
+    if s["cd"] >= 0.0 or s["te_base"] <= SHARP_TE:
+        return None
+    return (f"negative pressure drag (c_d {s['cd']:.5f}) around a blunt trailing edge (base {s['te_base']:.4f} "
+            "chords): a potential flow has no base pressure behind it and the grid closes the base at its midpoint, "
+            "so this c_d is the closure's, not a drag; a sharp edge (e.g. naca0012-closed) gives the drag")
 
 
 def blunt_edge_note(s: dict) -> str | None:
