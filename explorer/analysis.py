@@ -254,6 +254,11 @@ class Analysis:
             return self._tuned.get(int(states))
 
     # -- caches -------------------------------------------------------------------------------------------------
+    def cached_factor(self, shift: complex):
+        """The sparse LU of Q(shift) if it is cached, else None."""
+        with self._lock:
+            return self._factors.get(complex(shift))
+
     def factor(self, shift: complex):
         """The sparse LU of Q(shift), cached (the last few shifts)."""
         shift = complex(shift)
@@ -274,14 +279,26 @@ class Analysis:
             sp = self._spectra.get(complex(shift))
         return sp if sp is not None and sp.extra.get("requested_count", len(sp)) >= modes else None
 
-    def spectrum(self, shift: complex, modes: int):
-        """The ``modes`` eigenvalues nearest the shift with right and left vectors (cached per shift; seconds)."""
+    def spectrum(self, shift: complex, modes: int, progress: Callable[[str, float], None] | None = None):
+        """The ``modes`` eigenvalues nearest the shift with right and left vectors (cached per shift; seconds to
+        minutes). ``progress(stage, fraction)``: the LU, then the Krylov rounds (operator applications, eigenvalues
+        converged of ``modes``); it may raise :class:`Superseded`."""
         sp = self.cached_spectrum(shift, modes)
         if sp is not None:
             return sp
+        report = progress or (lambda stage, fraction: None)
+
+        def krylov(p):
+            done = min(p.converged / max(int(modes), 1), 1.0)
+            report(f"eigenmodes, round {p.round}: {p.converged} of {int(modes)} converged, {p.matvecs} operator "
+                   "applications" if p.stage != "iterate" else
+                   f"eigenmodes, round {p.round}: {p.matvecs} operator applications", done)
+
         with blas_threads(1):
+            if self.cached_factor(shift) is None:
+                report("eigenmodes: the sparse LU of Q(shift)", 0.0)
             sp = eigenmodes(self.pencil, region=count(int(modes)), sigma=complex(shift),
-                            factor=self.factor(shift), left=True)
+                            factor=self.factor(shift), left=True, callback=krylov)
         sp.extra["requested_count"] = int(modes)
         with self._lock:
             self._spectra[complex(shift)] = sp
@@ -290,12 +307,13 @@ class Analysis:
         return sp
 
     # -- models -------------------------------------------------------------------------------------------------
-    def rom(self, rs: RomSpec, spectrum=None):
-        """The core.reductors FrequencyModel for these settings (eigenmode: pass the spectrum, else it is computed)."""
+    def rom(self, rs: RomSpec, spectrum=None, progress=None):
+        """The core.reductors FrequencyModel for these settings (eigenmode: pass the spectrum, else it is computed,
+        ``progress`` passed on to :meth:`spectrum`)."""
         if rs.method == "arnoldi":
             return self.arnoldi(rs.shift, rs.states)
         with blas_threads(1):
-            sp = spectrum if spectrum is not None else self.spectrum(rs.shift, rs.modes)
+            sp = spectrum if spectrum is not None else self.spectrum(rs.shift, rs.modes, progress)
             keep = np.arange(min(rs.modes, len(sp)))
             return airfoil_rom.eigen(self.ops, spec=sp, modes=keep, corrections=rs.corrections,
                                      factor=self.factor(rs.shift)).model
@@ -329,14 +347,15 @@ class Analysis:
     def build(self, rs: RomSpec, spectrum=None, progress=None, first: complex | None = None) -> "ModelView":
         """The reduced-order model of these settings and its ModelView (timed). A tuned model (``rs.tuned``) comes
         with its root locus and the shifts of the tuning (:meth:`tuned`, ``progress`` passed on); otherwise the root
-        locus is not yet computed. ``first``: see :meth:`tuned`."""
+        locus is not yet computed (``progress`` passed on to the eigenmodes' :meth:`spectrum`). ``first``: see
+        :meth:`tuned`."""
         t0 = time.perf_counter()
         if rs.tuned:
             rom, am, loc, shifts = self.tuned(rs.states, progress, first)
             view = ModelView.make(self, replace(rs, shift=rom.shift), rom, time.perf_counter() - t0, aeroelastic=am)
             view.locus, view.shifts = loc, shifts
             return view
-        model = self.rom(rs, spectrum)
+        model = self.rom(rs, spectrum, progress)
         t_rom = time.perf_counter() - t0
         return ModelView.make(self, rs, model, t_rom)
 

@@ -52,18 +52,15 @@ from .analysis import (
 )
 from .background import LatestWins
 from .figures import Figure, cp_figure, eigenvalue_figure, locus_figure, response_figure
-from .inputs import Control, InputGuard
+from .inputs import Control, InputGuard, number_row
 from .readouts import readouts
-from .scene_view import SceneMixin
+from .scene_view import OBLIQUE_VIEW, TOP_VIEW, SceneMixin
+from .status import StatusMixin
 
 log = logging.getLogger("eigenfoil.explorer")
 
 REPO = Path(__file__).resolve().parents[1]
 
-#: Cameras (position, look_at, up): the top view frames the airfoil (about -0.5..1.5 chords), the oblique view
-#: shows the Mach field and the eigenmode surface beside it.
-TOP_VIEW = ((0.5, 0.0, 1.9), (0.5, 0.0, 0.0), (0.0, 1.0, 0.0))
-OBLIQUE_VIEW = ((1.9, -3.6, 2.6), (1.9, 0.0, 0.0), (0.0, 0.0, 1.0))
 SHIFT_LABELS = {"auto": "auto: tuned to the flutter frequency", "fixed": "fixed: the sliders"}
 EIGEN_LAYER_NOTE = ("The eigenmode model converges slowly on the absorbing layer (far field 'layer'): the layer's own "
                     "modes crowd the origin, so the modes nearest the shift are mostly the layer's. Far field "
@@ -75,7 +72,7 @@ def blas_threads_1():
     return blas_threads(1)
 
 
-class Explorer(SceneMixin):
+class Explorer(SceneMixin, StatusMixin):
     """The viser server with its scene and panel over one case at a time (see the module docstring).
 
     ``analysis``: an :class:`Analysis` to show at once (else ``case`` is computed in the background).
@@ -101,7 +98,6 @@ class Explorer(SceneMixin):
         self.readouts: dict[str, Any] = {}
         self.errors: list[str] = []  # problems shown to the user (not crashes)
         self.refused: list[tuple[str, Any]] = []  # client values refused by the input checks
-        self.status = "starting"
         self.case_error: str | None = None
         self.model_updates = 0
         self.last_update_seconds: dict[str, float] = {}
@@ -120,6 +116,7 @@ class Explorer(SceneMixin):
         self._stopped = threading.Event()
         self._clients = threading.Event()  # set while a browser is connected: the animation runs only then
         self.worker = LatestWins()
+        self._init_status()  # the status line, the wait timer and readiness (explorer/status.py)
 
         self.server = viser.ViserServer(host=host, port=port, label="eigenfoil explorer", verbose=verbose)
         self.host = host
@@ -163,6 +160,7 @@ class Explorer(SceneMixin):
         self._stopped.set()
         self._clients.set()  # wake the animation thread so that it sees the stop
         self.worker.stop()
+        self._stop_status()
         if self._animate_thread.is_alive():
             self._animate_thread.join(timeout=2)
         self.server.stop()
@@ -187,7 +185,7 @@ class Explorer(SceneMixin):
 
     def set_view(self, which: str, client=None):
         """Move the camera of one client (or of every client) to the top or the oblique view."""
-        pos, look, up = TOP_VIEW if which == "top" else OBLIQUE_VIEW
+        pos, look, up = self.top_view() if which == "top" else OBLIQUE_VIEW
         for c in ([client] if client is not None else list(self.server.get_clients().values())):
             with c.atomic():
                 c.camera.up_direction = up
@@ -198,17 +196,20 @@ class Explorer(SceneMixin):
     def _build_gui(self):
         gui = self.server.gui
         gui.configure_theme(control_width="large")
+        try:  # beside the canvas, not over it: the top view's scene is not hidden behind the panel
+            gui.main_panel.dock_right()
+        except AttributeError:  # viser before 1.1: the panel floats
+            pass
         c, r = self.case, self.rom_spec
         self.status_md = gui.add_markdown("**Status:** starting")
         self.progress_bar = gui.add_progress_bar(0.0, animated=True, visible=False)
         with gui.add_folder("Case"):
             self.airfoil_in = gui.add_text("Airfoil", c.airfoil, hint="NACA 4-digit (naca0012), naca64a010, "
                                            "naca64a010-tr903 or a coordinate file")
-            lo, hi = RANGES["mach"]
-            self.mach_in = gui.add_slider("Mach number", lo, hi, 0.005, float(c.mach),
-                                          hint=f"{lo:g} to {hi:g}: where the steady solver converges")
-            lo, hi = RANGES["alpha"]
-            self.alpha_in = gui.add_slider("Angle of attack (deg)", lo, hi, 0.05, float(c.alpha))
+            self.mach_in, self.mach_box = number_row(gui, "Mach number", *RANGES["mach"], 0.005, float(c.mach),
+                                                     "Where the steady solver converges.")
+            self.alpha_in, self.alpha_box = number_row(gui, "Angle of attack (deg)", *RANGES["alpha"], 0.05,
+                                                       float(c.alpha))
             self.far_field_in = gui.add_dropdown("Far field", FAR_FIELDS, initial_value=c.far_field,
                                                  hint="layer: the absorbing layer (default of eigenfoil flutter); "
                                                  "local: the paper's condition on the outer circle")
@@ -220,17 +221,21 @@ class Explorer(SceneMixin):
             self.shift_mode_in = gui.add_dropdown("Shift", tuple(SHIFT_LABELS[m] for m in SHIFT_MODES),
                                                   initial_value=SHIFT_LABELS["auto" if r.auto else "fixed"],
                                                   hint="auto: as eigenfoil flutter --shift auto (Arnoldi-Ritz)")
-            self.shift_re_in = gui.add_slider("Shift Re", *RANGES["shift_re"], 0.05, float(r.shift.real))
-            self.shift_im_in = gui.add_slider("Shift Im", *RANGES["shift_im"], 0.05, float(r.shift.imag))
-            self.states_in = gui.add_slider("States (Arnoldi)", *RANGES["states"], 1, int(r.states))
-            self.modes_in = gui.add_slider("Modes (eigenmode)", *RANGES["modes"], 1, int(r.modes))
-            self.corrections_in = gui.add_slider("Static corrections", *RANGES["corrections"], 1,
-                                                 int(r.corrections))
+            self.shift_re_in, self.shift_re_box = number_row(gui, "Shift Re", *RANGES["shift_re"], 0.05,
+                                                             float(r.shift.real))
+            self.shift_im_in, self.shift_im_box = number_row(gui, "Shift Im", *RANGES["shift_im"], 0.05,
+                                                             float(r.shift.imag))
+            self.states_in, self.states_box = number_row(gui, "States (Arnoldi)", *RANGES["states"], 1,
+                                                         int(r.states))
+            self.modes_in, self.modes_box = number_row(gui, "Modes (eigenmode)", *RANGES["modes"], 1, int(r.modes))
+            self.corrections_in, self.corrections_box = number_row(gui, "Static corrections", *RANGES["corrections"],
+                                                                   1, int(r.corrections))
             self.rom_note = gui.add_markdown("")
         with gui.add_folder("Flutter"):
             u_grid = u_bar_grid(section_for(self.case.structure))
-            self.ubar_in = gui.add_slider("Reduced velocity u_bar", float(u_grid[0]), round(float(u_grid[-1]), 2),
-                                          0.01, round(float(min(5.0, u_grid[-1])), 2))
+            self.ubar_in, self.ubar_box = number_row(gui, "Reduced velocity u_bar", float(u_grid[0]),
+                                                     round(float(u_grid[-1]), 2), 0.01,
+                                                     round(float(min(5.0, u_grid[-1])), 2))
             self.branch_in = gui.add_dropdown("Branch", ("branch 0", "branch 1"), initial_value="branch 0")
             self.flutter_note = gui.add_markdown("")
             self.readout_md = gui.add_markdown("")
@@ -250,24 +255,25 @@ class Explorer(SceneMixin):
             self.show_mode_in = gui.add_checkbox("Eigenmode surface", True)
             self.mode_in = gui.add_dropdown("Mode", ("mode 0",), initial_value="mode 0")
             self.animate_in = gui.add_checkbox("Animate in phase", True)
-            self.amplitude_in = gui.add_slider("Amplitude", 0.0, 2.0, 0.05, 1.0)
+            self.amplitude_in, self.amplitude_box = number_row(gui, "Amplitude", 0.0, 2.0, 0.05, 1.0)
             self.scene_note = gui.add_markdown("")
             self.legend_html = gui.add_html("")
         self.export_btn = gui.add_button("Export meshes and recording")
         self.export_md = gui.add_markdown("")
 
         why = {"mach": "where the steady solver converges for the default airfoil"}
-        controls = [Control(self.mach_in, *RANGES["mach"], False, self.case_note, why["mach"]),
-                    Control(self.alpha_in, *RANGES["alpha"], False, self.case_note),
-                    Control(self.shift_re_in, *RANGES["shift_re"], False, self.rom_note),
-                    Control(self.shift_im_in, *RANGES["shift_im"], False, self.rom_note),
+        controls = [Control(self.mach_in, *RANGES["mach"], False, self.case_note, why["mach"], self.mach_box),
+                    Control(self.alpha_in, *RANGES["alpha"], False, self.case_note, box=self.alpha_box),
+                    Control(self.shift_re_in, *RANGES["shift_re"], False, self.rom_note, box=self.shift_re_box),
+                    Control(self.shift_im_in, *RANGES["shift_im"], False, self.rom_note, box=self.shift_im_box),
                     Control(self.states_in, *RANGES["states"], True, self.rom_note,
-                            "an Arnoldi-Ritz model needs at least one block of 6 states"),
-                    Control(self.modes_in, *RANGES["modes"], True, self.rom_note),
-                    Control(self.corrections_in, *RANGES["corrections"], True, self.rom_note),
+                            "an Arnoldi-Ritz model needs at least one block of 6 states", self.states_box),
+                    Control(self.modes_in, *RANGES["modes"], True, self.rom_note, box=self.modes_box),
+                    Control(self.corrections_in, *RANGES["corrections"], True, self.rom_note,
+                            box=self.corrections_box),
                     Control(self.ubar_in, self.ubar_in.min, self.ubar_in.max, False, self.flutter_note,
-                            "the range of the root locus"),
-                    Control(self.amplitude_in, 0.0, 2.0, False, self.scene_note)]
+                            "the range of the root locus", self.ubar_box),
+                    Control(self.amplitude_in, 0.0, 2.0, False, self.scene_note, box=self.amplitude_box)]
         self.guard = InputGuard(self.server, controls, [self.method_in, self.shift_mode_in, self.branch_in,
                                                         self.motion_in, self.mode_in, self.far_field_in,
                                                         self.shock_model_in],
@@ -359,14 +365,14 @@ class Explorer(SceneMixin):
             self._wanted_case = None
             if self.analysis.y_direct is None:  # its direct response may have been dropped for the other case
                 an = self.analysis
-                self.worker.submit("direct", lambda: self._compute_direct(an))
+                self._submit("direct", lambda: self._compute_direct(an))
             return
         self.case_note.content = ""
         self._wanted_case = spec
         self.progress_bar.value = 0.0
         self.progress_bar.visible = True
         self._set_status(f"queued: {spec.describe()}")
-        self.worker.submit("case", lambda: self._compute_case(spec))
+        self._submit("case", lambda: self._compute_case(spec))
 
     def _progress(self, spec: CaseSpec, stage: str, fraction: float):
         if self._wanted_case != spec:
@@ -374,8 +380,8 @@ class Explorer(SceneMixin):
         self.progress_bar.visible = fraction < 1.0
         self.progress_bar.value = float(min(max(100.0 * fraction, 0.0), 100.0))
         self._set_status(f"computing {spec.describe()}: {stage}")
-        if self._extra_progress is not None:
-            self._extra_progress(stage, fraction)
+        if self._extra_progress is not None:  # the case is the first half of the wait for a ready page
+            self._extra_progress("case computed, building the model" if stage == "ready" else stage, 0.5 * fraction)
 
     def _compute_case(self, spec: CaseSpec):
         if self._wanted_case != spec:
@@ -398,7 +404,7 @@ class Explorer(SceneMixin):
                 self._show_case_controls(self.analysis.spec)
                 if self.analysis.y_direct is None:
                     an0 = self.analysis
-                    self.worker.submit("direct", lambda: self._compute_direct(an0))
+                    self._submit("direct", lambda: self._compute_direct(an0))
                 self._set_status(f"showing {self.analysis.spec.describe()} (the case asked for failed: see Case)")
             else:
                 self._set_status(f"**case failed**: {msg}")
@@ -462,7 +468,7 @@ class Explorer(SceneMixin):
         self.progress_bar.value = 0.0
         self.progress_bar.visible = True
         self._set_status(self._status_text(f"computing the model: {self._describe_rom(rs)}"))
-        self.worker.submit("model", lambda: self._compute_model(an, rs, key))
+        self._submit("model", lambda: self._compute_model(an, rs, key))
 
     def _describe_rom(self, rs: RomSpec) -> str:
         if rs.tuned:
@@ -483,9 +489,13 @@ class Explorer(SceneMixin):
             if stage == "rom" and fraction == 0.0:
                 passes["n"] += 1
             what = {"rom": "Arnoldi-Ritz model", "locus": "root locus"}.get(stage, stage)
-            self.progress_bar.value = float(100.0 * min(max(fraction, 0.0), 1.0))
-            self._set_status(self._status_text(f"tuning the shift, pass {passes['n']}: {what} "
-                                               f"{100 * fraction:.0f}%"))
+            f = min(max(fraction, 0.0), 1.0)
+            self.progress_bar.value = float(100.0 * f)
+            text = (f"tuning the shift, pass {passes['n']}: {what} {100 * f:.0f}%" if rs.tuned else
+                    f"computing the model ({self._describe_rom(rs)}): {what}")
+            self._set_status(self._status_text(text))
+            if self._extra_progress is not None and self._ready_for is not an:  # the second half of the wait
+                self._extra_progress(f"model: {text}", 0.5 + 0.45 * f)
 
         try:
             first = None
@@ -543,27 +553,19 @@ class Explorer(SceneMixin):
         self._update_mode(force=True)
         self._set_status(self._status_text("ready" if view.locus is not None or view.aeroelastic is None else
                                            "root locus computing"))
+        if not view.provisional and (view.locus is not None or view.aeroelastic is None):
+            self._mark_ready(an)
         if view.provisional:  # the tuned model follows (its job is running): no locus, no prefetch for this one
             self._set_status(self._status_text("tuning the shift, starting from the previous case's (this model "
                                                "is about it; its flutter point follows)"))
             return
         if view.locus is None and view.aeroelastic is not None:
-            self.worker.submit("locus", lambda: self._compute_locus(an, view))
+            self._submit("locus", lambda: self._compute_locus(an, view))
         if an.y_direct is None:
-            self.worker.submit("direct", lambda: self._compute_direct(an))
+            self._submit("direct", lambda: self._compute_direct(an))
         rs = view.spec
         if rs.method == "arnoldi" and not rs.tuned and not an.has_arnoldi(rs.shift, PREFETCH_STATES):
-            self.worker.submit("prefetch", lambda: self._prefetch(an, rs.shift))
-
-    def _status_text(self, what: str) -> str:
-        an, view = self.analysis, self.view
-        shown = an.spec.describe() if an is not None else "nothing yet"
-        model = ""
-        if view is not None:
-            s = view.model.shift
-            model = (f"; {METHODS[view.spec.method]}, {view.n_states} states, shift {s.real:.4g}{s.imag:+.4g}j"
-                     + (" (tuned)" if view.spec.tuned else ""))
-        return f"{what}. On screen: {shown}{model}"
+            self._submit("prefetch", lambda: self._prefetch(an, rs.shift))
 
     def _prefetch(self, an: Analysis, shift: complex):
         """Build larger Arnoldi-Ritz models at the current shift in the background (doubling, up to the slider's
@@ -577,7 +579,7 @@ class Explorer(SceneMixin):
             return
         an.arnoldi(shift, k)
         if k < PREFETCH_STATES:
-            self.worker.submit("prefetch", lambda: self._prefetch(an, shift))
+            self._submit("prefetch", lambda: self._prefetch(an, shift))
 
     def _compute_locus(self, an: Analysis, view: ModelView):
         """Root locus of the current model (background worker; dropped if a newer model replaced it)."""
@@ -590,6 +592,7 @@ class Explorer(SceneMixin):
                 raise Superseded("locus")
             self.progress_bar.visible = True
             self.progress_bar.value = 100.0 * i / n
+            self._set_status(self._status_text(f"root locus computing: {i}/{n} reduced velocities"))
 
         try:
             with blas_threads_1():
@@ -604,6 +607,7 @@ class Explorer(SceneMixin):
             self._locus_ready(view)
             self.progress_bar.visible = False
             self._set_status(self._status_text("ready"))
+            self._mark_ready(an)
 
     def _compute_direct(self, an: Analysis):
         """The case's direct reference response (background worker, after the model is on screen); then the model's
@@ -691,9 +695,6 @@ class Explorer(SceneMixin):
         self.readouts, self.readout_md.content = readouts(self.analysis, self.view, float(self.ubar_in.value),
                                                           self.vg_now or {})
 
-    def _set_status(self, text: str):
-        self.status = text
-        self.status_md.content = f"**Status:** {text}"
 
     # -- export ---------------------------------------------------------------------------------------------------
     def export(self, folder: Path | str | None = None) -> dict[str, Path]:

@@ -1,74 +1,105 @@
-"""The explorer's input checks: every value a browser sends for a numeric control is checked before viser applies it
-or anything runs, and a refused value is reported in the page next to its control, which snaps back.
+"""The explorer's input checks: every number typed into the page is read by the server from the text as typed, and
+every value a browser sends for a control is checked before viser applies it or anything runs; a refused value is
+reported in the page next to its control, whose box goes back to the value on screen.
 
-What a viser client sends. A slider's number box sends each parsable keystroke ("1.5" typed sends 1, then 1.5) and,
-when it loses focus, clamps an out-of-range value to the slider's bound and sends that too (1.5 then 0.88 within
-about 50 ms). It sends nothing for text that is not a number ("nan", "text": the box is left empty). Hence:
+Why text boxes. A viser slider draws a Mantine number box beside it, and that box filters the keystrokes before the
+server sees them: it drops every character but digits, one decimal point and a leading ASCII minus, so that ``1e3``
+reached the server as 13, ``1e9`` as 19, ``1e308`` as 1308, ``0.8.1`` as 0.81 and ``−0.5`` (a Unicode minus) as 0.5,
+and it clamps to the slider's range when it loses focus. So each numeric control is a plain text box with the
+control's label and under it a slider whose number box is hidden (HIDE_SLIDER_BOX, a style sheet in the page;
+:func:`number_row`), and the text is parsed here (:func:`parse_number`):
 
-* A value that is not a finite number, not a whole number for an integer control, or outside the control's range
-  (explorer.analysis.RANGES) is refused: it never reaches viser's handle or the explorer's callbacks. Its reason is
-  written in the note of the control's folder, and after QUIET seconds without a further value the box is sent the
-  control's value back (the value of the case or model on screen, or of the one being computed, which the status
-  line names).
-* The bound that the box sends right after an out-of-range value (within CLAMP_WINDOW seconds) is the client's clamp
-  of that value, not a choice: it is refused as well.
-* An empty box or a non-number is caught in the page by a small script (CLIENT_SCRIPT, run once per page through an
-  HTML element): when the box loses focus it puts the slider's value back and reports the text typed through a
-  hidden text control (REPORT_LABEL), so that the server writes the reason in the same note.
+* scientific notation (``1e3``, ``7.5E-1``), a leading ``+`` or minus, where the minus may be any of MINUS_SIGNS
+  (the Unicode minus U+2212 and its look-alikes); spaces around the number are ignored;
+* a comma is refused with its reason (a decimal comma or a thousands separator, both ambiguous), and so is anything
+  else that is not one number (``0.8.1``, ``nan``, ``inf``, ``1_000``, an empty box), and a number too large for a
+  float;
+* then the control's own checks (:meth:`Control.check`): a whole number for an integer control, inside its range
+  (explorer.analysis.RANGES).
+
+A text box sends every keystroke; the text is read once typing has paused for TYPING_PAUSE seconds, so that the
+"0" and "0." on the way to "0.75" are not taken. Accepted: the slider is set to the value (its callbacks run as for a
+drag) and the box shows the value as read. Refused: the reason is written in the note of the control's folder
+("**Mach number: '−0.5' refused**, -0.5 is outside 0.05 to 0.88 (...); kept 0.75.") and the box shows the slider's
+value again; nothing else changes. A slider only sends values of its range and step; a value from any client that
+is not one (a raw websocket client) is refused the same way before viser applies it.
 """
 from __future__ import annotations
 
 import asyncio
 import logging
 import math
+import re
 import threading
-import time
 from dataclasses import dataclass
 from typing import Any, Callable
 
 log = logging.getLogger("eigenfoil.explorer")
 
-__all__ = ["Control", "InputGuard", "CLIENT_SCRIPT", "REPORT_LABEL", "QUIET", "CLAMP_WINDOW"]
+__all__ = ["Control", "InputGuard", "number_row", "parse_number", "show_value", "MINUS_SIGNS", "TYPING_PAUSE",
+           "HIDE_SLIDER_BOX", "MAX_TEXT", "BLANK_LABEL"]
 
-QUIET = 0.7  # seconds without a further value from the box before a refused value is snapped back
-CLAMP_WINDOW = 1.0  # seconds after an out-of-range value in which the client's clamp to the bound is refused
-REPORT_LABEL = "refused input"  # the hidden text control through which the page reports boxes left empty
+TYPING_PAUSE = 0.6  # seconds without a keystroke after which a number box is read
+BLANK_LABEL = "\u2009"  # the sliders' label (a thin space): the label is the box's, above
+MAX_TEXT = 64  # characters: a longer text is not a number
+#: read as a minus sign: U+2212 MINUS SIGN, U+2012 FIGURE DASH, U+2013 EN DASH, U+FE63 SMALL HYPHEN-MINUS,
+#: U+FF0D FULLWIDTH HYPHEN-MINUS (what word processors and other keyboards put for "-")
+MINUS_SIGNS = "\u2212\u2012\u2013\ufe63\uff0d"
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")  # ASCII digits only
+#: A style sheet (added to the page once) that hides the number box viser draws beside each slider: that box
+#: rewrites what is typed (module docstring); the text box under the slider takes its place.
+HIDE_SLIDER_BOX = ("<style>.mantine-Slider-root ~ .mantine-NumberInput-root, .mantine-Slider-root ~ "
+                   "div:has(> .mantine-NumberInput-input) { display: none !important; }</style>")
 
-#: Runs once per page (an <img> whose load fails, in an HTML element): remembers what is typed into a number box
-#: and, when the box loses focus empty or holding a non-number, shows the slider's value (aria-valuenow) again
-#: without sending it (a rounded copy would change the value) and
-#: reports "label|text" through the hidden REPORT_LABEL text control.
-CLIENT_SCRIPT = r"""
-if (!window.__eigenfoilGuard) { window.__eigenfoilGuard = true;
-  const box = (t) => t && t.classList && t.classList.contains('mantine-NumberInput-input');
-  const setv = (el, v) => { Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, 'value').set.call(el, v);
-                            el.dispatchEvent(new Event('input', {bubbles: true})); };
-  const report = () => { const inp = Array.from(document.querySelectorAll('input')).find(
-      (i) => i.value.startsWith('SENTINEL')); if (!inp) return null; let el = inp;
-    for (let k = 0; k < 6 && el.parentElement; k++) { el = el.parentElement;
-      if (Array.from(el.querySelectorAll('label')).some((l) => l.textContent.trim() === 'REPORT')) {
-        el.style.display = 'none'; break; } } return inp; };
-  setInterval(report, 500);
-  document.addEventListener('input', (e) => { if (box(e.target)) e.target.dataset.raw = e.target.value; }, true);
-  document.addEventListener('focusout', (e) => { const t = e.target; if (!box(t)) return;
-    const raw = (t.dataset.raw || '').trim(); t.dataset.raw = '';
-    if (t.value.trim() !== '' && Number.isFinite(Number(t.value.replace(/,/g, '')))) return;
-    const row = t.closest('.mantine-Flex-root'); const thumb = row && row.querySelector('[role=slider]');
-    let lab = null; let el = row;
-    for (let k = 0; el && k < 6; k++) { el = el.parentElement; if (!el) break; const ls = el.querySelectorAll('label');
-      if (ls.length === 1) { lab = ls[0]; break; } if (ls.length > 1) break; }
-    if (thumb) Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, 'value').set.call(
-      t, thumb.getAttribute('aria-valuenow'));
-    const inp = report(); if (inp && lab) setv(inp, 'SENTINEL|' + lab.textContent.trim() + '|' + (raw || t.value) + '|' + Date.now());
-  }, true);
-}
-""".replace("REPORT", REPORT_LABEL).replace("SENTINEL", "eigenfoil-report")
+
+def parse_number(text: str) -> tuple[float | None, str | None]:
+    """The number in a box's text, as typed: (value, None), or (None, the reason it is not one number). See the
+    module docstring for what is accepted."""
+    if not isinstance(text, str):
+        return None, "not text"
+    t = text.strip()
+    if not t:
+        return None, "an empty box"
+    if len(t) > MAX_TEXT:
+        return None, f"not a number (more than {MAX_TEXT} characters)"
+    for m in MINUS_SIGNS:
+        t = t.replace(m, "-")
+    if "," in t:
+        return None, ("a comma is not read: write the decimal point as '.' (0.75, not 0,75) and no thousands "
+                      "separators")
+    if not _NUMBER.fullmatch(t):
+        return None, "not a number (digits with at most one decimal point '.', optionally an exponent: 1e3, 2.5e-1)"
+    v = float(t)
+    if not math.isfinite(v):
+        return None, "too large a number"
+    return v, None
+
+
+def show_value(v, integer: bool = False) -> str:
+    """A control's value as its box shows it (6 significant digits; whole numbers without a point)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return repr(v)
+    if integer or (float(v).is_integer() and abs(v) < 1e15):
+        return str(int(v))
+    return f"{v:.6g}"
+
+
+def number_row(gui, label: str, lo: float, hi: float, step: float, value: float, hint: str | None = None):
+    """(slider, text box) of a numeric control in the current folder: the text box labelled ``label``, into which a
+    value is typed, and under it the slider (with a blank label, so that it lines up with the box; its own number
+    box hidden by HIDE_SLIDER_BOX)."""
+    integer = float(step).is_integer() and float(lo).is_integer()
+    tip = (f"{lo:g} to {hi:g}" + (", a whole number" if integer else "") + "; 1e3 and a minus sign such as \u2212 "
+           "are read, a comma is not" + (f". {hint}" if hint else ""))
+    box = gui.add_text(label, show_value(value, integer), hint=tip)
+    slider = gui.add_slider(BLANK_LABEL, lo, hi, step, value)
+    return slider, box
 
 
 @dataclass
 class Control:
-    """A numeric control: its viser handle, the range it accepts (inclusive), whether it takes whole numbers only,
-    the note (markdown handle) where its refusals are written and why the range is what it is."""
+    """A numeric control: its slider, the range it accepts (inclusive), whether it takes whole numbers only, the note
+    (markdown handle) where its refusals are written, why the range is what it is, and its text box."""
 
     handle: Any
     lo: float
@@ -76,23 +107,28 @@ class Control:
     integer: bool
     note: Any
     why: str = ""
+    box: Any = None
 
     def check(self, v) -> str | None:
-        """None if ``v`` is acceptable, else the reason it is not."""
+        """None if the number ``v`` is acceptable, else the reason it is not."""
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             return "not a number"
         if not math.isfinite(v):
             return "not a finite number"
         if self.integer and float(v) != int(v):
-            return "not a whole number"
+            return f"{show_value(v)} is not a whole number"
         if not self.lo - 1e-9 <= v <= self.hi + 1e-9:
-            return f"outside {self.lo:g} to {self.hi:g}" + (f" ({self.why})" if self.why else "")
+            return f"{show_value(v)} is outside {self.lo:g} to {self.hi:g}" + (f" ({self.why})" if self.why else "")
         return None
+
+    def label(self) -> str:
+        """The control's label as the page shows it (its box's)."""
+        return (self.box if self.box is not None else self.handle).label
 
 
 class InputGuard:
-    """Checks the client values of the controls (see the module docstring). ``on_refused(label, value, reason)`` is
-    called for every refusal (the explorer keeps a list for its tests)."""
+    """Reads the text boxes and checks the client values of the controls (see the module docstring).
+    ``on_refused(label, value, reason)`` is called for every refusal (the explorer keeps a list for its tests)."""
 
     def __init__(self, server, controls: list[Control], choices: list[Any],
                  on_refused: Callable[[str, Any, str], None] | None = None):
@@ -103,13 +139,13 @@ class InputGuard:
         self.controls = {c.handle._impl.uuid: c for c in controls}
         self.choices = {h._impl.uuid: h for h in choices}
         self.on_refused = on_refused or (lambda label, value, reason: None)
-        self._clamp: dict[str, tuple[float, float]] = {}  # uuid -> (bound, until)
         self._timers: dict[str, threading.Timer] = {}
         self._lock = threading.Lock()
-        self.report = server.gui.add_text(REPORT_LABEL, "eigenfoil-report")
-        self.report.on_update(lambda e: self._on_report(self.report.value))
-        server.gui.add_html(f"<img src='data:image/png;base64,' style='display:none' "
-                            f"onerror=\"{_attr(CLIENT_SCRIPT)}\">")
+        server.gui.add_html(HIDE_SLIDER_BOX)
+        self.boxes = {c.box._impl.uuid: c for c in controls if c.box is not None}
+        for c in controls:
+            if c.box is not None:
+                c.handle.on_update(lambda e, c=c: self._slider_moved(c))
         iface = server.gui._websock_interface
         handlers = iface._incoming_handlers.get(_messages.GuiUpdateMessage, [])
         originals = list(handlers)
@@ -123,33 +159,27 @@ class InputGuard:
 
         handlers[:] = [guarded]
 
+    # -- slider and dropdown values from clients ------------------------------------------------------------------
     def accept(self, message) -> bool:
-        """Whether a client's GuiUpdateMessage may be applied (refusals are reported and snapped back)."""
+        """Whether a client's GuiUpdateMessage may be applied (a refusal is reported and the control re-sent)."""
         if "value" not in message.updates:
             return True
         v = message.updates["value"]
+        c = self.boxes.get(message.uuid)
+        if c is not None:  # a keystroke in a box: read the box once typing has paused
+            if not isinstance(v, str):
+                self.refuse(c, v, "not text")
+                return False
+            self._typed(c)
+            return True
         c = self.controls.get(message.uuid)
         if c is not None:
-            with self._lock:
-                clamp = self._clamp.get(message.uuid)
-            if clamp is not None and time.monotonic() < clamp[1] and isinstance(v, (int, float)) and v == clamp[0]:
-                self._snap_later(c)  # the client's clamp of the value just refused
-                return False
             reason = c.check(v)
             if reason is None:
-                if c.note.content:  # the folder's last refusal is no longer what the controls show
-                    c.note.content = ""
-                with self._lock:
-                    self._clamp.pop(message.uuid, None)
-                    t = self._timers.pop(message.uuid, None)
-                if t is not None:
-                    t.cancel()
                 return True
-            if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and \
-                    not c.lo <= v <= c.hi:
-                with self._lock:
-                    self._clamp[message.uuid] = (c.hi if v > c.hi else c.lo, time.monotonic() + CLAMP_WINDOW)
             self.refuse(c, v, reason)
+            self.server.gui._websock_interface.queue_message(
+                self._messages.GuiUpdateMessage(message.uuid, {"value": c.handle.value}))
             return False
         h = self.choices.get(message.uuid)
         if h is not None and v not in h.options:
@@ -159,16 +189,18 @@ class InputGuard:
         return True
 
     def refuse(self, c: Control, v, reason: str) -> None:
-        """Report a refused value next to its control and snap the box back after QUIET seconds."""
-        shown = c.handle.value
-        c.note.content = (f"**{c.handle.label}: {_show(v)} refused**, {reason}; kept {_show(shown)}.")
-        self.on_refused(c.handle.label, v, reason)
-        log.warning("refused %r for %s: %s", v, c.handle.label, reason)
-        self._snap_later(c)
+        """Report a refused value (typed text or a client's value) next to its control."""
+        shown = show_value(c.handle.value, c.integer)
+        what = repr(v) if isinstance(v, str) else show_value(v)
+        c.note.content = f"**{c.label()}: {what} refused**, {reason}; kept {shown}."
+        self.on_refused(c.label(), v, reason)
+        log.warning("refused %r for %s: %s", v, c.label(), reason)
 
-    def _snap_later(self, c: Control) -> None:
+    # -- text boxes -----------------------------------------------------------------------------------------------
+    def _typed(self, c: Control) -> None:
+        """A keystroke in a box (from a client): read the box once typing has paused."""
         uuid = c.handle._impl.uuid
-        t = threading.Timer(QUIET, lambda: self.snap_back(c))
+        t = threading.Timer(TYPING_PAUSE, lambda: self.read_box(c))
         t.daemon = True
         with self._lock:
             old = self._timers.pop(uuid, None)
@@ -177,39 +209,42 @@ class InputGuard:
             old.cancel()
         t.start()
 
-    def snap_back(self, c: Control) -> None:
-        """Send every client the control's value (its box may show a refused one)."""
+    def read_box(self, c: Control) -> bool:
+        """Parse the text of a control's box and apply it (or refuse it, module docstring); whether accepted."""
         with self._lock:
             self._timers.pop(c.handle._impl.uuid, None)
-        self.server.gui._websock_interface.queue_message(
-            self._messages.GuiUpdateMessage(c.handle._impl.uuid, {"value": c.handle.value}))
+        text = c.box.value
+        v, reason = parse_number(text)
+        if reason is None:
+            reason = c.check(v)
+        if reason is not None:
+            self.refuse(c, text, reason)
+            self.show(c)
+            return False
+        if c.note.content.startswith(f"**{c.label()}:"):  # the folder's last refusal was this control's
+            c.note.content = ""
+        value = int(round(v)) if c.integer else float(v)
+        if c.handle.value != value:
+            c.handle.value = value  # its callbacks run (as for a drag)
+        self.show(c)
+        return True
+
+    def show(self, c: Control) -> None:
+        """Make the box show its slider's value."""
+        if c.box is not None:
+            c.box.value = show_value(c.handle.value, c.integer)
+
+    def _slider_moved(self, c: Control) -> None:
+        with self._lock:
+            typing = c.handle._impl.uuid in self._timers
+        if not typing:  # not while a value typed into the box is still to be read
+            self.show(c)
 
     def pending(self) -> bool:
-        """Whether a snap-back is still to be sent."""
+        """Whether a box is still to be read."""
         with self._lock:
             return bool(self._timers)
-
-    def _on_report(self, text: str) -> None:
-        text = text.partition("|")[2]  # after the sentinel
-        label, _, rest = text.partition("|")
-        typed = rest.rpartition("|")[0] if "|" in rest else rest
-        for c in self.controls.values():
-            if c.handle.label == label:
-                why = "an empty box" if not typed.strip() else f"{typed!r}, not a number"
-                c.note.content = f"**{label}: {why}, refused**; kept {_show(c.handle.value)}."
-                self.on_refused(label, typed, "not a number")
-                self.snap_back(c)
-                return
 
     def clear(self, note) -> None:
         """Clear a folder's note (after a value was accepted)."""
         note.content = ""
-
-
-def _show(v) -> str:
-    return f"{v:g}" if isinstance(v, (int, float)) and not isinstance(v, bool) else repr(v)
-
-
-def _attr(js: str) -> str:
-    """JavaScript as the value of a double-quoted HTML attribute."""
-    return " ".join(js.split()).replace("&", "&amp;").replace('"', "&quot;")

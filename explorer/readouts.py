@@ -4,9 +4,52 @@ from __future__ import annotations
 
 import math
 
-from .analysis import METHODS, Analysis, ModelView
+import numpy as np
 
-__all__ = ["readouts"]
+from .analysis import METHODS, OMEGA_MAX, Analysis, ModelView
+
+__all__ = ["readouts", "model_errors", "NEAR_FLUTTER"]
+
+NEAR_FLUTTER = 0.1  # omega_bar: the direct solves within this of the flutter frequency are "near flutter"
+
+
+def model_errors(an: Analysis, view: ModelView, omega_f: float) -> dict:
+    """The model's error against the direct solves (ModelView.errors: the largest over c_l and c_m, plunge and pitch,
+    of |model - direct| / max over the band of |direct|), near the flutter frequency ``omega_f`` (the solves within
+    NEAR_FLUTTER of it; NaN if none or no flutter frequency) and over the band 0 <= omega_bar <= OMEGA_MAX, with the
+    omega_bar of the band's largest error. NaN while the direct response is computed."""
+    w = np.asarray(an.omega_direct, float)
+    e = np.asarray(view.error, float)
+    out = {"error_band": math.nan, "error_band_at": math.nan, "error_near_flutter": math.nan,
+           "near_flutter_omega": float(omega_f), "near_flutter_solves": []}
+    if an.y_direct is None or not np.isfinite(e).any():
+        return out
+    k = int(np.nanargmax(e))
+    out.update(error_band=float(e[k]), error_band_at=float(w[k]))
+    if math.isfinite(omega_f):
+        near = np.abs(w - omega_f) <= NEAR_FLUTTER + 1e-12
+        if near.any():
+            out.update(error_near_flutter=float(np.max(e[near])), near_flutter_solves=[float(x) for x in w[near]])
+    return out
+
+
+def _error_line(r: dict, computing: bool) -> str:
+    """The readout of the model's errors against the direct solves (model_errors), the band named."""
+    band = f"0 <= omega_bar <= {OMEGA_MAX:g}"
+    if computing:
+        return f"**Error vs direct solves**: computing (near the flutter frequency and over the band {band})"
+    wf = r["near_flutter_omega"]
+    if not math.isfinite(wf):
+        near = "near flutter: n/a (no flutter frequency)"
+    elif not r["near_flutter_solves"]:
+        near = f"near flutter (omega_bar {wf:.3g}): n/a (outside the band)"
+    else:
+        solves = ", ".join(f"{x:g}" for x in r["near_flutter_solves"])
+        near = (f"near flutter (omega_bar_f = {wf:.3g} of the {r.get('near_flutter_from', 'root locus')}; the "
+                f"solves at omega_bar {solves}): "
+                f"**{_fmt(r['error_near_flutter'], '.2e')}**")
+    return (f"**Error vs direct solves** (relative to each coefficient's largest value): {near}; over the band "
+            f"{band}: {_fmt(r['error_band'], '.2e')}, largest at omega_bar {_fmt(r['error_band_at'], '.3g')}")
 
 
 def _fmt(v, spec=".4g") -> str:
@@ -48,12 +91,15 @@ def readouts(an: Analysis, view: ModelView, u: float, st: dict) -> tuple[dict, s
     if view.provisional:
         tuned = " (the previous case's tuned shift, shown while the shift is tuned)"
     r["provisional"] = view.provisional
+    wf = fl["omega_bar"] if math.isfinite(fl["omega_bar"]) else fl["vg_omega_bar"]
+    r.update(model_errors(an, view, wf))
+    r["near_flutter_from"] = "root locus" if math.isfinite(fl["omega_bar"]) else "V-g"
     lines = [
         f"**Case**: {an.spec.describe()}; c_l and c_m per unit motion, pitch and c_m about the elastic axis "
         f"x/c = {an.axis:g}",
         f"**Model**: {r['method']}, **{r['states']}** states, shift "
-        f"{s.real:.4g}{s.imag:+.4g}j{tuned}, built in {r['build_ms']:.0f} ms; max error vs direct "
-        f"{_fmt(r['max_error'], '.2e') if an.y_direct is not None else 'computing'}",
+        f"{s.real:.4g}{s.imag:+.4g}j{tuned}, built in {r['build_ms']:.0f} ms",
+        _error_line(r, an.y_direct is None),
         f"**Flutter** (root locus): u_bar = {_fmt(r['flutter_u_bar'], '.5f')}, "
         f"speed index {_fmt(r['flutter_speed_index'], '.5f')}, omega/omega_alpha "
         f"{_fmt(r['flutter_frequency_ratio'], '.5f')}, omega_bar "

@@ -10,6 +10,7 @@ import logging
 import math
 import os
 import random
+import re
 import signal
 import socket
 import subprocess
@@ -416,6 +417,84 @@ def test_many_clients_and_rapid_changes(explorer, analysis, caplog):
     assert not ex.errors
 
 
+#: Issue 38, item 2: what was typed, and what the server must make of it (the number it reads, or the words of its
+#: reason). Before, viser's number box sent 13 for "1e3", 19 for "1e9", 0.5 for "\u22120.5", 0.81 for "0.8.1" and
+#: 1308 for "1e308".
+TYPED = [("states", "1e3", None, "1000 is outside 6 to 160"),
+         ("ubar", "1e9", None, "1000000000 is outside 0.5 to"),
+         ("mach", "\u22120.5", None, "-0.5 is outside 0.05 to 0.88"),
+         ("mach", "0.8.1", None, "not a number"),
+         ("ubar", "1e308", None, "1e+308 is outside"),
+         ("mach", "0,8", None, "a comma is not read"),
+         ("alpha", "garbage", None, "not a number"),
+         ("states", "", None, "an empty box"),
+         ("states", "12.5", None, "12.5 is not a whole number"),
+         ("ubar", "1e400", None, "too large a number"),
+         ("ubar", "nan", None, "not a number"),
+         ("ubar", "  6.25e0 ", 6.25, None),
+         ("amplitude", "\u22120", 0.0, None),
+         ("states", "2.4E1", 24, None),
+         ("shift_re", "\u22120.25", -0.25, None)]
+
+
+def test_typed_numbers_are_read_as_typed(explorer):
+    """Issue 38, item 2 (fails on the code before it, where the page's number boxes rewrote the text and the server
+    never saw it): the text a browser sends from a number box (a raw websocket client sends what the page's text box
+    sends) is read as typed: scientific notation, a Unicode minus as a minus; a comma, garbage, an empty box, a
+    fraction for an integer control, a number out of range or too large are refused with their reason in the folder's
+    note and the box shows the value on screen again; nothing else changes. An accepted value reaches the model."""
+    ex = explorer
+    ws = raw_client(ex)
+    try:
+        for name, text, want, reason in TYPED:
+            slider, box = getattr(ex, f"{name}_in"), getattr(ex, f"{name}_box")
+            c = next(c for c in ex.guard.controls.values() if c.handle is slider)
+            an, view, before, n = ex.analysis, ex.view, slider.value, len(ex.refused)
+            send_update(ws, box._impl.uuid, text)
+            t0 = time.time()
+            while box.value != text and not ex.guard.pending() and time.time() - t0 < 5:  # the text has arrived
+                time.sleep(0.01)
+            assert ex.wait_idle(120)
+            if want is None:
+                assert len(ex.refused) == n + 1 and ex.refused[-1] == (c.label(), text), (text, ex.refused[-1:])
+                assert reason in c.note.content and f"{text!r} refused" in c.note.content, c.note.content
+                assert slider.value == before and box.value == c.box.value == _shown(before, c.integer)
+                assert ex.analysis is an and ex.view is view  # the case and the model on screen are unchanged
+            else:
+                assert len(ex.refused) == n and slider.value == want and type(slider.value) is type(before), text
+                assert "refused" not in c.note.content
+                assert box.value == _shown(want, c.integer)
+    finally:
+        ws.close()
+    assert ex.view.n_states == 24 and ex.view.model.shift == pytest.approx(-0.25 + 0.5j)
+    assert ex.readouts["u_bar"] == 6.25
+    assert not ex.errors
+
+
+def _shown(v, integer):
+    from eigenfoil.explorer.inputs import show_value
+
+    return show_value(v, integer)
+
+
+def test_keystrokes_are_read_once_typing_pauses(explorer):
+    """A text box sends every keystroke; only the text standing when typing pauses is read: typing 0.7 into the
+    Mach box sends 0, 0. and 0.7, and the 0 (outside the range) is not refused, nor is a case of M = 0 asked for."""
+    ex = explorer
+    ws = raw_client(ex)
+    try:
+        n = len(ex.refused)
+        for text in ("0", "0.", "0.7"):
+            send_update(ws, ex.mach_box._impl.uuid, text)
+            time.sleep(0.05)
+        time.sleep(0.2)
+        assert ex.guard.pending()
+        assert ex.wait_idle(120)
+    finally:
+        ws.close()
+    assert len(ex.refused) == n and ex.analysis.spec.mach == 0.7 and ex.mach_box.value == "0.7"
+
+
 def test_listens_on_localhost_only(explorer):
     assert listening_addresses(explorer.port) == ["127.0.0.1"]
 
@@ -467,8 +546,15 @@ def test_export(explorer, tmp_path):
     assert len(mach.vertices) == ex.analysis.grid.ni * J
     from rerun.chunk import RrdReader
 
-    paths = {c.entity_path for c in RrdReader(str(out["recording"])).stream().to_chunks()}
+    chunks = list(RrdReader(str(out["recording"])).stream().to_chunks())
+    paths = {c.entity_path for c in chunks}
     assert any(p.startswith("/case/steady") for p in paths) and any("locus" in p for p in paths)
+    # issue 38, item 9: the root locus's timeline has a name a reader understands, not "u_bar_x1000"
+    from eigenfoil.explorer.recording import TL_UBAR
+
+    names = {n for c in chunks if "locus" in c.entity_path for n in c.to_record_batch().schema.names}
+    assert TL_UBAR == "reduced velocity (1000 u_bar)" and TL_UBAR in names
+    assert not any("x1000" in n for n in names)
     assert out["state"].exists() and not list(tmp_path.glob("*.part"))
 
 
@@ -503,7 +589,7 @@ def test_cli_explore_bad_input():
     import io
 
     err = io.StringIO()
-    assert main(["explore", "--mach", "1.5"], io.StringIO(), err) == 2 and "Mach" in err.getvalue()
+    assert main(["explore", "--mach", "1.5"], io.StringIO(), err) == 2 and "--mach" in err.getvalue()
     err = io.StringIO()
     assert main(["explore", "--shift", "x"], io.StringIO(), err) == 2 and "--shift" in err.getvalue()
     err = io.StringIO()
