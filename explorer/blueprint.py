@@ -40,7 +40,7 @@ def case_blueprint(root: str = "case", modes: list[int] = (), has_locus: bool = 
                    methods=("direct", "eigenmode", "arnoldi"), spectrum_bounds=None,
                    locus_bounds=None, u_range=None, omega_range=None):
     """The default layout of a case. Everything a user needs first is visible without clicking: the views of the
-    first tab of every group show static data, or data on the default timeline (u_bar_x1000, which drives the
+    first tab of every group show static data, or data on the default timeline (TL_UBAR, which drives the
     damping, frequency and current-eigenvalue views of the root locus). Rows: flow (Mach field, Cp, grid, Newton);
     spectrum and modes (static real parts; tabs for the mode and phase timelines); frequency responses (static
     plots; tabs with the omega_bar_x1000 time series); root locus. The info panel is on the right."""

@@ -38,16 +38,36 @@ def _clean(a) -> list:
     return [None if not math.isfinite(v) else float(v) for v in np.asarray(a, float).ravel()]
 
 
-def _layout(title: str, xtitle: str, ytitle: str, **kw) -> dict:
-    # the title may wrap (<br>); the legend sits below the x-axis title, clear of it
-    lay = {"title": {"text": title, "font": {"size": 11}, "x": 0.02, "xanchor": "left", "y": 0.98, "yanchor": "top"},
-           "margin": {"l": 52, "r": 12, "t": 44, "b": 40},
+LEGEND_ROW = 18  # px per row of a legend (font 9, two entries a row)
+AXIS_BELOW = 46  # px below the plot area for the x-axis's tick labels and title
+TITLE_LINE = 15  # px per line of a title (font 11)
+LEGEND_NAME = 26  # characters: a legend with a longer name has one entry a row (else two, which would clip it)
+
+
+def _layout(title: str, xtitle: str, ytitle: str, data: list, **kw) -> dict:
+    """The page's plot layout. Nothing covers the data: the title (lines separated by <br>) sits in a top margin of
+    its height, the legend at the bottom of the figure (two entries a row, or one if a name is longer than
+    LEGEND_NAME) in a bottom margin of its height, below the
+    x-axis's ticks and title (AXIS_BELOW); the axes' automargin makes room for their tick labels and titles."""
+    names = [str(t.get("name", "")) for t in data if t.get("showlegend", True)]
+    per_row = 2 if max(map(len, names), default=0) <= LEGEND_NAME else 1
+    rows = math.ceil(len(names) / per_row)
+    lines = title.count("<br>") + 1
+    lay = {"title": {"text": title, "font": {"size": 11}, "x": 0.02, "xanchor": "left", "xref": "container",
+                     "y": 1.0, "yref": "paper", "yanchor": "bottom", "pad": {"b": 6 + 6 * lines}},
+           "margin": {"l": 52, "r": 12, "t": (TITLE_LINE + 6) * lines + 12, "b": AXIS_BELOW + LEGEND_ROW * rows + 4},
            "xaxis": {"title": {"text": xtitle, "standoff": 4}, "automargin": True},
            "yaxis": {"title": {"text": ytitle}, "automargin": True},
-           "legend": {"font": {"size": 9}, "orientation": "h", "x": 0, "xanchor": "left", "y": -0.2,
-                      "yanchor": "top"}, "showlegend": True,
-           "paper_bgcolor": "white", "plot_bgcolor": "#f6f6f6", "font": {"size": 10}}
-    lay.update(kw)
+           "legend": {"font": {"size": 9}, "orientation": "h", "x": 0, "xanchor": "left", "y": 0, "yref": "container",
+                      "yanchor": "bottom", "entrywidth": 1.0 / per_row, "entrywidthmode": "fraction",
+                      "itemsizing": "constant",
+                      "tracegroupgap": 0},
+           "showlegend": True, "paper_bgcolor": "white", "plot_bgcolor": "#f6f6f6", "font": {"size": 10}}
+    for k, v in kw.items():
+        if isinstance(v, dict) and isinstance(lay.get(k), dict):
+            lay[k] = {**lay[k], **v}
+        else:
+            lay[k] = v
     return lay
 
 
@@ -70,8 +90,8 @@ def eigenvalue_figure(view: ModelView) -> Figure:
         {"type": "scatter", "mode": "lines", "name": "j omega_bar, 0..2", "x": [0, 0], "y": [0, OMEGA_MAX],
          "line": {"color": "black", "width": 3}},
     ]
-    return Figure(data=data, layout=_layout(f"Eigenvalues ({view.n_states} states)", "Re lambda", "Im lambda",
-                                            yaxis={"title": {"text": "Im lambda"}, "scaleanchor": "x"}))
+    return Figure(data=data, layout=_layout(f"Eigenvalues ({view.n_states} states)", "Re lambda", "Im lambda", data,
+                                            yaxis={"scaleanchor": "x"}))
 
 
 def response_figure(an: Analysis, view: ModelView, motion: str = "pitch") -> Figure:
@@ -96,12 +116,16 @@ def response_figure(an: Analysis, view: ModelView, motion: str = "pitch") -> Fig
                  "x": _clean(an.omega_direct), "y": _clean(np.maximum(view.error, 1e-16)), "yaxis": "y2",
                  "line": {"color": "#d62728", "dash": "dash"}, "marker": {"size": 4}})
     dots = "direct solves (dots)" if an.y_direct is not None else "direct solves: computing"
-    lay = _layout(f"Response to {motion}: model (lines), {dots}<br>pitch axis and c_m about "
-                  f"x/c = {an.axis:g} (the elastic axis)", "omega_bar = omega c / V", "coefficient per unit motion",
+    err = np.asarray(view.error, float)
+    err = err[np.isfinite(err)]
+    lo, hi = (math.floor(math.log10(max(err.min(), 1e-16))), math.ceil(math.log10(max(err.max(), 1e-16)))) \
+        if err.size else (-6, 0)
+    lay = _layout(f"Response to {motion} about x/c = {an.axis:g} (elastic axis)<br>model (lines), {dots}",
+                  "omega_bar = omega c / V", "coefficient per unit motion", data,
                   yaxis2={"type": "log", "overlaying": "y", "side": "right", "showgrid": False,
-                          "dtick": 1, "exponentformat": "power", "tickfont": {"size": 9},
-                          "title": {"text": "relative error", "standoff": 2}})
-    lay["margin"]["r"] = 56
+                          "dtick": max(1, math.ceil((hi - lo) / 5)), "exponentformat": "power",
+                          "tickfont": {"size": 9}, "automargin": True,
+                          "title": {"text": "relative error", "standoff": 4}})
     return Figure(data=data, layout=lay)
 
 
@@ -133,9 +157,9 @@ def locus_figure(view: ModelView, u_bar: float, state: dict) -> Figure:
         re_max = float(np.nanmax(np.abs(ev[:, lo.structural_branches].real))) if lo.structural_branches.size else 1.0
         im_max = float(np.nanmax(np.abs(ev[:, lo.structural_branches].imag))) if lo.structural_branches.size else 1.0
         return Figure(data=data, layout=_layout(
-            "Root locus of equation (27), structural units", "Re lambda_tau (damping)", "Im lambda_tau = omega / omega_alpha",
-            xaxis={"title": {"text": "Re lambda_tau (damping)"}, "range": [-1.1 * re_max, 0.6 * re_max + 0.05]},
-            yaxis={"title": {"text": "Im lambda_tau = omega / omega_alpha"}, "range": [-0.05, 1.15 * im_max]}))
+            "Root locus of equation (27), structural units", "Re lambda_tau (damping)",
+            "Im lambda_tau = omega / omega_alpha", data, xaxis={"range": [-1.1 * re_max, 0.6 * re_max + 0.05]},
+            yaxis={"range": [-0.05, 1.15 * im_max]}))
     v = view.vg
     for b in range(2):
         data.append({"type": "scatter", "mode": "lines", "name": f"V-g branch {b}",
@@ -144,8 +168,8 @@ def locus_figure(view: ModelView, u_bar: float, state: dict) -> Figure:
                  "y": [-1.0, 0.5], "line": {"color": "#d62728"}})
     title = "V-g (equation 31) on the model: " + ("root locus computing" if view.aeroelastic is not None else
                                          "no root locus")
-    return Figure(data=data, layout=_layout(title, "u_bar = V / (b omega_alpha)", "damping g",
-                                            yaxis={"title": {"text": "damping g"}, "range": [-1.0, 0.5]}))
+    return Figure(data=data, layout=_layout(title, "u_bar = V / (b omega_alpha)", "damping g", data,
+                                            yaxis={"range": [-1.0, 0.5]}))
 
 
 
@@ -174,4 +198,4 @@ def cp_figure(an: Analysis) -> Figure:
                      "marker": {"size": 9, "symbol": "diamond", "color": "#ff7f0e",
                                 "line": {"color": "black", "width": 1}}})
     return Figure(data=data, layout=_layout(f"Surface pressure, M = {an.spec.mach:g}, alpha = {an.spec.alpha:g} deg",
-                                            "x/c", "-Cp"))
+                                            "x/c", "-Cp", data))

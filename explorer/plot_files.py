@@ -15,6 +15,7 @@ from __future__ import annotations
 import html
 import json
 import math
+import textwrap
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,6 +24,7 @@ from eigenfoil.core.files import atomic_write
 FORMATS = (".html", ".svg")
 COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 FIGURE_ID = "eigenfoil-figure"
+TITLE_WRAP = 80  # characters per line of an HTML plot's title (font 14: 700 px wide)
 
 __all__ = ["FORMATS", "Plot", "Panel", "Series", "check_plot_path", "boundary_plot", "locus_plot", "write_plot",
            "plotly_figure", "svg_text"]
@@ -121,26 +123,49 @@ def locus_plot(result: dict, title: str) -> Plot:
         re.append(Series(f"flutter u_bar {uf:.4f}", [uf], [0.0], "markers", "black"))
         im.append(Series(f"flutter omega/omega_alpha {float(result['frequency_ratio']):.4f}", [uf],
                          [float(result["frequency_ratio"])], "markers", "black"))
-    return Plot(title, [Panel("reduced velocity u_bar = V / (b omega_alpha)", "Re lam_tau (damping)", re),
-                        Panel("reduced velocity u_bar = V / (b omega_alpha)", "Im lam_tau = omega / omega_alpha",
-                              im)])
+    return Plot(title, [Panel("u_bar = V / (b omega_alpha)", "Re lam_tau (damping)", re),
+                        Panel("u_bar = V / (b omega_alpha)", "Im lam_tau = omega / omega_alpha", im)])
 
 
 # -- plotly (HTML) ------------------------------------------------------------------------------------------------
+def _legend_names(plot: Plot) -> list[str]:
+    """The names a plot's legend lists (each series of the first panel, and the markers of every panel)."""
+    return [s.name for k, p in enumerate(plot.panels) for s in p.series if k == 0 or s.mode == "markers"]
+
+
 def plotly_figure(plot: Plot) -> dict:
-    """The plot as plotly figure JSON (a dict of plain lists: panels side by side as x/y axis pairs)."""
+    """The plot as plotly figure JSON (a dict of plain lists): panels side by side as x/y axis pairs. Nothing covers
+    the data at any window size from 700 x 400 px: the title (its lines, wrapped at TITLE_WRAP characters) sits in a
+    top margin of its height, each panel's y-axis title above the panel (not rotated beside it, where it would run
+    into the panel on its left), the legend at the bottom of the page in a bottom margin of its height, under the
+    x-axis ticks and titles."""
     n = len(plot.panels)
-    gap = 0.08
+    gap = 0.1
     width = (1.0 - gap * (n - 1)) / n
-    data, layout = [], {"title": {"text": plot.title, "x": 0.02, "xanchor": "left"}, "showlegend": True,
-                        "legend": {"orientation": "h", "y": -0.18}, "margin": {"l": 60, "r": 20, "t": 60, "b": 80},
-                        "paper_bgcolor": "white", "plot_bgcolor": "#f6f6f6"}
+    lines = [w for t in plot.title.split("\n") for w in (textwrap.wrap(t, TITLE_WRAP) or [""])]
+    names = _legend_names(plot)
+    per_row = 2 if max(map(len, names), default=0) <= 40 else 1
+    rows = -(-len(names) // per_row)
+    data, notes = [], []
+    # the title as an annotation over the panels' y-axis titles (plotly's own title misplaces lines past the first)
+    notes.append({"text": "<br>".join(html.escape(t) for t in lines), "xref": "paper", "yref": "paper", "x": 0.0,
+                  "y": 1.0, "xanchor": "left", "yanchor": "bottom", "yshift": 26, "align": "left", "showarrow": False,
+                  "font": {"size": 14}, "name": "title"})
+    layout = {"showlegend": True,
+              "legend": {"orientation": "h", "x": 0.01, "xanchor": "left", "xref": "container", "y": 0,
+                         "yref": "container", "yanchor": "bottom", "entrywidth": 0.98 / per_row,
+                         "entrywidthmode": "fraction", "tracegroupgap": 0},
+              "margin": {"l": 56, "r": 20, "t": 12 + 20 * len(lines) + 30, "b": 56 + 22 * rows},
+              "paper_bgcolor": "white", "plot_bgcolor": "#f6f6f6"}
     for k, p in enumerate(plot.panels):
         sfx = "" if k == 0 else str(k + 1)
         x0 = k * (width + gap)
-        layout[f"xaxis{sfx}"] = {"title": {"text": p.xtitle}, "domain": [x0, x0 + width],
-                                 "anchor": f"y{sfx}", "zeroline": False}
-        layout[f"yaxis{sfx}"] = {"title": {"text": p.ytitle}, "anchor": f"x{sfx}"}
+        layout[f"xaxis{sfx}"] = {"title": {"text": p.xtitle, "standoff": 6}, "domain": [x0, x0 + width],
+                                 "anchor": f"y{sfx}", "zeroline": False, "automargin": True}
+        layout[f"yaxis{sfx}"] = {"anchor": f"x{sfx}", "automargin": True}
+        notes.append({"text": html.escape(p.ytitle), "xref": "paper", "yref": "paper", "x": x0, "y": 1.0,
+                      "xanchor": "left", "yanchor": "bottom", "yshift": 4, "showarrow": False,
+                      "font": {"size": 12}})
         for s in p.series:
             tr = {"type": "scatter", "name": s.name, "x": list(s.x), "y": [_num(v) for v in s.y],
                   "mode": s.mode, "xaxis": f"x{sfx}", "yaxis": f"y{sfx}", "showlegend": k == 0 or s.mode == "markers"}
@@ -149,6 +174,7 @@ def plotly_figure(plot: Plot) -> dict:
             if "markers" in s.mode:
                 tr["marker"] = {"color": s.colour, "size": 9 if s.mode == "markers" else 6}
             data.append(tr)
+    layout["annotations"] = notes
     return {"data": data, "layout": layout}
 
 
@@ -184,17 +210,25 @@ def _range(values) -> tuple[float, float]:
 
 
 def svg_text(plot: Plot, width: int = 1100, height: int = 440) -> str:
-    """The plot as a standalone SVG: axes, ticks, grid, series, legend per panel."""
+    """The plot as a standalone SVG: axes, ticks, grid, series, legend per panel. ``height`` is that of the panels'
+    part with a legend of up to three rows; a longer legend makes the picture taller, so that it never runs over
+    the picture's edge, and every text has a class (title, tick, axis-title, legend; the panels' boxes plot-area) so
+    that tests can check that none covers another or a panel."""
     n = len(plot.panels)
-    left, right, top, bottom, gap = 70, 20, 34 + 18 * plot.title.count("\n"), 95, 70
+    cols = 2 if max((len(s.name) for p in plot.panels for s in p.series), default=0) <= 30 else 1
+    rows = max((-(-len(p.series) // cols) for p in plot.panels), default=0)
+    left, right, top, gap = 70, 20, 34 + 18 * plot.title.count("\n"), 70
+    bottom = max(95, 50 + 14 * rows)
     pw = (width - left - right - gap * (n - 1)) / n
-    ph = height - top - bottom
+    ph = height - top - 95
+    height = int(top + ph + bottom)
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
            f'viewBox="0 0 {width} {height}" font-family="sans-serif" font-size="12">',
            f'<rect width="{width}" height="{height}" fill="white"/>',
            ]
     for i, line in enumerate(plot.title.split("\n")):
-        out.append(f'<text x="{left}" y="{22 + 18 * i}" font-size="{15 if i == 0 else 13}">{html.escape(line)}</text>')
+        out.append(f'<text class="title" x="{left}" y="{22 + 18 * i}" font-size="{15 if i == 0 else 13}">'
+                   f'{html.escape(line)}</text>')
     for k, p in enumerate(plot.panels):
         bx, by = left + k * (pw + gap), top
         x0, x1 = _range(_num(v) for s in p.series for v in s.x)
@@ -208,20 +242,20 @@ def svg_text(plot: Plot, width: int = 1100, height: int = 440) -> str:
 
         out.append(f'<g class="panel" data-x0="{x0!r}" data-x1="{x1!r}" data-y0="{y0!r}" data-y1="{y1!r}" '
                    f'data-box="{bx!r} {by!r} {pw!r} {ph!r}">')
-        out.append(f'<rect x="{bx:.2f}" y="{by:.2f}" width="{pw:.2f}" height="{ph:.2f}" fill="#f6f6f6" '
-                   'stroke="#888"/>')
+        out.append(f'<rect class="plot-area" x="{bx:.2f}" y="{by:.2f}" width="{pw:.2f}" height="{ph:.2f}" '
+                   'fill="#f6f6f6" stroke="#888"/>')
         for t in nice_ticks(x0, x1):
             out.append(f'<line x1="{X(t):.2f}" y1="{by:.2f}" x2="{X(t):.2f}" y2="{by + ph:.2f}" stroke="#ddd"/>'
-                       f'<text x="{X(t):.2f}" y="{by + ph + 16:.2f}" text-anchor="middle">{t:g}</text>')
+                       f'<text class="tick" x="{X(t):.2f}" y="{by + ph + 16:.2f}" text-anchor="middle">{t:g}</text>')
         for t in nice_ticks(y0, y1):
             out.append(f'<line x1="{bx:.2f}" y1="{Y(t):.2f}" x2="{bx + pw:.2f}" y2="{Y(t):.2f}" stroke="#ddd"/>'
-                       f'<text x="{bx - 6:.2f}" y="{Y(t) + 4:.2f}" text-anchor="end">{t:.4g}</text>')
+                       f'<text class="tick" x="{bx - 6:.2f}" y="{Y(t) + 4:.2f}" text-anchor="end">{t:.4g}</text>')
         if y0 < 0 < y1:
             out.append(f'<line x1="{bx:.2f}" y1="{Y(0):.2f}" x2="{bx + pw:.2f}" y2="{Y(0):.2f}" stroke="#666" '
                        'stroke-dasharray="4 3"/>')
-        out.append(f'<text x="{bx + pw / 2:.2f}" y="{by + ph + 36:.2f}" text-anchor="middle">'
+        out.append(f'<text class="axis-title" x="{bx + pw / 2:.2f}" y="{by + ph + 36:.2f}" text-anchor="middle">'
                    f'{html.escape(p.xtitle)}</text>')
-        out.append(f'<text transform="translate({bx - 52:.2f},{by + ph / 2:.2f}) rotate(-90)" '
+        out.append(f'<text class="axis-title" transform="translate({bx - 52:.2f},{by + ph / 2:.2f}) rotate(-90)" '
                    f'text-anchor="middle">{html.escape(p.ytitle)}</text>')
         for j, s in enumerate(p.series):
             name = html.escape(s.name, quote=True)
@@ -235,11 +269,11 @@ def svg_text(plot: Plot, width: int = 1100, height: int = 440) -> str:
                 r = 5 if s.mode == "markers" else 3
                 out.append(f'<g class="markers" data-name="{name}" fill="{s.colour}">'
                            + "".join(f'<circle cx="{a:.3f}" cy="{b:.3f}" r="{r}"/>' for a, b in pts) + "</g>")
-            ly = by + ph + 54 + 14 * (j // 2)
-            lx = bx + (j % 2) * pw / 2
+            ly = by + ph + 54 + 14 * (j // cols)
+            lx = bx + (j % cols) * pw / 2
             out.append(f'<line x1="{lx:.2f}" y1="{ly - 4:.2f}" x2="{lx + 18:.2f}" y2="{ly - 4:.2f}" '
                        f'stroke="{s.colour}" stroke-width="{5 if s.mode == "markers" else 2}"/>'
-                       f'<text x="{lx + 24:.2f}" y="{ly:.2f}">{name}</text>')
+                       f'<text class="legend" x="{lx + 24:.2f}" y="{ly:.2f}">{name}</text>')
         out.append("</g>")
     out.append("</svg>")
     return "\n".join(out) + "\n"

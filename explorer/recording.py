@@ -38,9 +38,10 @@ docs/conventions.md):
                                        Re = damping rate), one 2-point strip per u_bar interval coloured by u_bar;
                                        AnyValues ``re``, ``im`` (= RootLocus.eigenvalues[:, KK]), ``structural``
     case/locus/flutter                 Points2D at the flutter eigenvalue, labelled; AnyValues of the FlutterPoint
-    case/locus/current                 Points2D on the timeline ``u_bar_x1000``: the eigenvalues at that u_bar
-    case/locus/damping/branch_KK       Scalars (Re lam_tau) on ``u_bar_x1000`` (structural branches)
-    case/locus/frequency/branch_KK     Scalars (Im lam_tau = omega/omega_alpha) on ``u_bar_x1000``
+    case/locus/current                 Points2D on the timeline TL_UBAR (``reduced velocity (1000 u_bar)``): the
+                                       eigenvalues at that u_bar
+    case/locus/damping/branch_KK       Scalars (Re lam_tau) on TL_UBAR (structural branches)
+    case/locus/frequency/branch_KK     Scalars (Im lam_tau = omega/omega_alpha) on TL_UBAR
 
     case/plots/cp                      static plot of -Cp against x/c (upper, lower, shocks)
 
@@ -93,7 +94,7 @@ TL_KRYLOV = "krylov_event"
 TL_MODE = "mode"
 TL_PHASE = "phase"
 TL_OMEGA = "omega_bar_x1000"
-TL_UBAR = "u_bar_x1000"
+TL_UBAR = "reduced velocity (1000 u_bar)"  # a sequence timeline: round(1000 u_bar)
 TL_MACH = "mach_x1000"
 #: Sequence timelines of real parameters are the parameter times this scale, rounded.
 TIMELINE_SCALE = 1000
@@ -589,7 +590,7 @@ VIEW_NOTES = [
     "darker Re, lighter Im; the second tab plots the same on the timeline omega_bar_x1000 (1000 omega_bar).",
     "Root locus: lam_tau in structural units (Im = omega/omega_alpha, Re = damping rate), coloured by reduced "
     "velocity u_bar = V/(b omega_alpha) from dark violet (low) to yellow (high); the red dot is the flutter point; "
-    "damping and frequency against u_bar on the timeline u_bar_x1000 (1000 u_bar).",
+    f"damping and frequency against u_bar on the timeline '{TL_UBAR}'.",
 ]
 
 

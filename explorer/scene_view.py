@@ -28,7 +28,16 @@ from .scene import (
 
 log = logging.getLogger("eigenfoil.explorer")
 
-__all__ = ["SceneMixin", "grid_segments_near"]
+__all__ = ["SceneMixin", "grid_segments_near", "FOV_DEG", "TOP_VIEW", "OBLIQUE_VIEW"]
+
+FOV_DEG = 75.0  # viser's vertical field of view (ViserServer.initial_camera.fov)
+#: Cameras (position, look_at, up): the top view frames the Mach field (within VIEW_RADIUS = 1.6 chords of mid-chord)
+#: and the eigenmode surface beside it (MODE_OFFSET = 3 chords to the right, MODE_RADIUS = 1.1), -1.1 to 4.1 chords,
+#: in a square canvas (FOV_DEG: half the width seen is 0.77 times the height; SceneMixin.top_view fits it to a case's
+#: meshes); the panel is docked beside the canvas (Explorer._build_gui), so nothing of the scene is behind it. The
+#: oblique view shows both in perspective.
+TOP_VIEW = ((1.5, 0.0, 3.9), (1.5, 0.0, 0.0), (0.0, 1.0, 0.0))
+OBLIQUE_VIEW = ((1.9, -3.6, 2.6), (1.9, 0.0, 0.0), (0.0, 0.0, 1.0))
 
 
 class SceneMixin:
@@ -86,6 +95,21 @@ class SceneMixin:
             h["mode_label"] = sc.add_label("/labels/mode", "eigenmode: height and colour = Re(mode e^(j phase))",
                                            position=tuple(MODE_OFFSET + np.array([-0.6, MODE_RADIUS + 0.1, 0.0])))
         self.legend_html.content = mach_legend_html(top, mlo, mhi, len(shocks))
+
+    def top_view(self, margin: float = 1.15) -> tuple:
+        """The top view's camera (position, look_at, up): straight down on the middle of the Mach field and the
+        eigenmode surface beside it, high enough that both fit across a square canvas (viser's vertical field of view
+        FOV_DEG; the wider canvas of a landscape window shows more) with ``margin``; app.TOP_VIEW before a case."""
+        xs = [m.vertices[:, 0] for k, m in self.meshes.items() if k in ("mach", "mode") and m is not None]
+        ys = [m.vertices[:, 1] for k, m in self.meshes.items() if k in ("mach", "mode") and m is not None]
+        if not xs:
+            return TOP_VIEW
+        x0, x1 = float(min(v.min() for v in xs)), float(max(v.max() for v in xs))
+        y0, y1 = float(min(v.min() for v in ys)), float(max(v.max() for v in ys))
+        half = margin * max(x1 - x0, y1 - y0) / 2
+        height = half / math.tan(math.radians(FOV_DEG) / 2)
+        cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+        return (cx, cy, height), (cx, cy, 0.0), (0.0, 1.0, 0.0)
 
     def _set_visible(self, name: str, visible: bool):
         keys = {"mode": ("mode", "airfoil_ref"), "sonic": ("sonic", "shocks"),
