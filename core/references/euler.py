@@ -28,6 +28,7 @@ aftmost x/c on each surface where Cp crosses Cp* from below to above going downs
 """
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass, field
 
@@ -40,10 +41,34 @@ RK_ALPHA = (1 / 4, 1 / 6, 3 / 8, 1 / 2, 1.0)
 RK_BETA = (1.0, 0.0, 0.56, 0.0, 0.44)
 
 
-class Mesh:
-    """Cell-centred finite-volume metrics of an O-grid: cells (NI, NJ), i-faces (NI, NJ), j-faces (NI, NJ + 1)."""
+# The residual is also evaluated on complex states and coordinates, for the complex-step derivatives of the
+# time-linearised reference (core.references.euler_unsteady): |a|, max and the length of a vector then follow the
+# real part's branch, so that the imaginary part carries the exact derivative.
+def _abs(a):
+    """|a|, complex-step safe (the sign of the real part)."""
+    return a * np.sign(a.real) if np.iscomplexobj(a) else np.abs(a)
 
-    def __init__(self, x: np.ndarray, y: np.ndarray):
+
+def _max(a, b):
+    """max(a, b), complex-step safe (the branch of the larger real part)."""
+    if np.iscomplexobj(a) or np.iscomplexobj(b):
+        return np.where(np.real(a) >= np.real(b), a, b)
+    return np.maximum(a, b)
+
+
+def _hypot(a, b):
+    """sqrt(a^2 + b^2), complex-step safe."""
+    return np.sqrt(a * a + b * b) if (np.iscomplexobj(a) or np.iscomplexobj(b)) else np.hypot(a, b)
+
+
+class Mesh:
+    """Cell-centred finite-volume metrics of an O-grid: cells (NI, NJ), i-faces (NI, NJ), j-faces (NI, NJ + 1).
+
+    ``centre`` is the point of the far field's vortex (the quarter chord at rest; it moves with a moving airfoil).
+    Real or complex coordinates (complex steps): orientations are taken from the real parts."""
+
+    def __init__(self, x: np.ndarray, y: np.ndarray, centre: tuple = (0.25, 0.0)):
+        self.centre = centre
         X, Y = x[:-1], y[:-1]                      # node lines 0..NI-1; line NI is line 0 (the wake cut)
         Xp, Yp = np.roll(X, -1, axis=0), np.roll(Y, -1, axis=0)
         self.NI, self.NJ = X.shape[0], X.shape[1] - 1
@@ -56,25 +81,25 @@ class Mesh:
         d1x, d1y = Xp[:, 1:] - X[:, :-1], Yp[:, 1:] - Y[:, :-1]
         d2x, d2y = X[:, 1:] - Xp[:, :-1], Y[:, 1:] - Yp[:, :-1]
         signed = 0.5 * (d1x * d2y - d1y * d2x)
-        if not (np.all(signed > 0) or np.all(signed < 0)):
+        if not (np.all(signed.real > 0) or np.all(signed.real < 0)):
             raise ValueError("cells of mixed orientation")
-        self.area = np.abs(signed)
+        self.area = _abs(signed)
         # orientation: i-faces toward increasing i, j-faces toward increasing j
         di = np.array([self.xc - np.roll(self.xc, 1, axis=0), self.yc - np.roll(self.yc, 1, axis=0)])
-        oi = np.sign(np.sum(si * di, axis=0))
+        oi = np.sign(np.sum(si * di, axis=0).real)
         if not (np.all(oi > 0) or np.all(oi < 0)):
             raise ValueError("i-face normals of mixed orientation")
         si *= oi[0, 0]
         mx, my = 0.5 * (X + Xp), 0.5 * (Y + Yp)        # j-face midpoints (NI, NJ + 1)
         dj = np.array([self.xc[:, 1:] - self.xc[:, :-1], self.yc[:, 1:] - self.yc[:, :-1]])
-        oj = np.sign(np.sum(sj[:, :, 1:-1] * dj, axis=0))
-        wall_in = np.sum(sj[:, :, 0] * np.array([self.xc[:, 0] - mx[:, 0], self.yc[:, 0] - my[:, 0]]), axis=0)
+        oj = np.sign(np.sum(sj[:, :, 1:-1] * dj, axis=0).real)
+        wall_in = np.sum(sj[:, :, 0] * np.array([self.xc[:, 0] - mx[:, 0], self.yc[:, 0] - my[:, 0]]), axis=0).real
         if not ((np.all(oj > 0) and np.all(wall_in > 0)) or (np.all(oj < 0) and np.all(wall_in < 0))):
             raise ValueError("j-face normals of mixed orientation")
         sj *= oj[0, 0]
         self.si, self.sj = si, sj
-        self.si_len = np.hypot(si[0], si[1])
-        self.sj_len = np.hypot(sj[0], sj[1])
+        self.si_len = _hypot(si[0], si[1])
+        self.sj_len = _hypot(sj[0], sj[1])
         # cell-averaged face vectors for the time step
         self.si_c = 0.5 * (si + np.roll(si, -1, axis=1))
         self.sj_c = 0.5 * (sj[:, :, :-1] + sj[:, :, 1:])
@@ -87,6 +112,17 @@ class Mesh:
         # far field: face midpoints, outward unit normal
         self.fx, self.fy = mx[:, -1], my[:, -1]
         self.fnx, self.fny = sj[0, :, -1] / self.sj_len[:, -1], sj[1, :, -1] / self.sj_len[:, -1]
+
+    def face_speeds(self, xd: np.ndarray, yd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The rate at which each face sweeps area, (i-faces (NI, NJ), j-faces (NI, NJ + 1)): the mean velocity of
+        its two nodes (node velocities ``xd``, ``yd`` shaped as the coordinates) dotted with its face vector. With
+        straight faces it is exact for the area swept by a linear motion of the nodes, so the cells keep the
+        geometric conservation law: d(area)/dt = sum of the outgoing face speeds."""
+        X, Y = xd[:-1], yd[:-1]
+        Xp, Yp = np.roll(X, -1, axis=0), np.roll(Y, -1, axis=0)
+        vgi = 0.5 * ((X[:, 1:] + X[:, :-1]) * self.si[0] + (Y[:, 1:] + Y[:, :-1]) * self.si[1])
+        vgj = 0.5 * ((X + Xp) * self.sj[0] + (Y + Yp) * self.sj[1])
+        return vgi, vgj
 
 
 def smoothing_inverse(n: int, eps: float, periodic: bool) -> np.ndarray:
@@ -110,19 +146,34 @@ class Euler:
         self.pinf = 1 / GAMMA
         self.qinf = 0.5 * mach ** 2
         self.vortex = vortex
+        self.vortex_held = False  # True: the far field's Gamma is set from outside (unsteady flow), not by step()
         self.gamma_circ = 0.0
         self.irs_i = smoothing_inverse(mesh.NI, eps_irs, True) if eps_irs > 0 else None
         self.irs_j = smoothing_inverse(mesh.NJ, eps_irs, False).T if eps_irs > 0 else None
-        # far field geometry relative to the quarter chord
-        rx, ry = mesh.fx - 0.25, mesh.fy
-        self.fr = np.hypot(rx, ry)
-        self.ftheta = np.arctan2(ry, rx)
+        self._set_mesh(mesh, 0.0, 0.0)
         W = np.empty((4, mesh.NI, mesh.NJ))
         W[0] = 1.0
         W[1] = self.uinf
         W[2] = self.vinf
         W[3] = self.pinf / (GAMMA - 1) + 0.5 * mach ** 2
         self.W = W
+
+    def _set_mesh(self, mesh: Mesh, vgi, vgj):
+        """The mesh, its faces' speeds (0 at rest) and the far field's geometry relative to the vortex."""
+        self.m, self.vgi, self.vgj = mesh, vgi, vgj
+        rx, ry = mesh.fx - mesh.centre[0], mesh.fy - mesh.centre[1]
+        self.fr = _hypot(rx, ry)
+        self.fsin, self.fcos = ry / self.fr, rx / self.fr
+
+    def moved(self, mesh: Mesh, vgi=0.0, vgj=0.0, gamma_circ: float | None = None) -> "Euler":
+        """A copy of this solver (same scheme, free stream and state) on another mesh whose faces sweep area at
+        ``vgi``, ``vgj`` (Mesh.face_speeds; 0: at rest), with the far field's vortex ``gamma_circ`` (None: this
+        solver's)."""
+        other = copy.copy(self)
+        other._set_mesh(mesh, vgi, vgj)
+        if gamma_circ is not None:
+            other.gamma_circ = gamma_circ
+        return other
 
     # -- state -------------------------------------------------------------------------------------------------
     @staticmethod
@@ -144,28 +195,32 @@ class Euler:
     def wall_pressure(self, p):
         """Wall pressure per wall face, extrapolated linearly from the first two cells (floored at 0.2 p)."""
         pw = p[:, 0] + (p[:, 0] - p[:, 1]) * self.m.wall_w
-        return np.maximum(pw, 0.2 * p[:, 0])
+        return _max(pw, 0.2 * p[:, 0])
+
+    def face_forces(self, pw):
+        """The pressure force on the airfoil of each wall face, (fx, fy) per face, from the wall pressure ``pw``
+        (the free stream's subtracted)."""
+        return -(pw - self.pinf) * self.m.sj[0, :, 0], -(pw - self.pinf) * self.m.sj[1, :, 0]
 
     def forces(self, pw):
         """(c_l, c_d) from the wall pressure ``pw``, lift normal to the free stream."""
-        sx, sy = self.m.sj[0, :, 0], self.m.sj[1, :, 0]
-        fx = -np.sum((pw - self.pinf) * sx)
-        fy = -np.sum((pw - self.pinf) * sy)
+        fx, fy = (np.sum(f) for f in self.face_forces(pw))
         ca, sa = np.cos(self.alpha), np.sin(self.alpha)
         return (-fx * sa + fy * ca) / self.qinf, (fx * ca + fy * sa) / self.qinf
 
     def far_state(self, rho, u, v, p):
-        """Boundary state at the far-field faces from the Riemann invariants (outward normal)."""
+        """Boundary state at the far-field faces from the Riemann invariants (outward normal); inflow and outflow
+        relative to the moving boundary."""
         m = self.m
         g = GAMMA
         ui, vi = np.full(m.NI, self.uinf), np.full(m.NI, self.vinf)
         ci2 = np.full(m.NI, 1.0)
         if self.vortex and self.gamma_circ != 0.0:
             beta = np.sqrt(1 - self.mach ** 2)
-            f = (self.gamma_circ * beta / (2 * np.pi * self.fr)
-                 / (1 - self.mach ** 2 * np.sin(self.ftheta - self.alpha) ** 2))
-            ui = ui + f * np.sin(self.ftheta)
-            vi = vi - f * np.cos(self.ftheta)
+            s_rel = self.fsin * np.cos(self.alpha) - self.fcos * np.sin(self.alpha)  # sin(theta - alpha)
+            f = self.gamma_circ * beta / (2 * np.pi * self.fr) / (1 - self.mach ** 2 * s_rel ** 2)
+            ui = ui + f * self.fsin
+            vi = vi - f * self.fcos
             ci2 = 1.0 + 0.5 * (g - 1) * (self.mach ** 2 - ui ** 2 - vi ** 2)
         c_out = np.sqrt(ci2)
         r0, u0, v0, p0 = rho[:, -1], u[:, -1], v[:, -1], p[:, -1]
@@ -176,7 +231,8 @@ class Euler:
         rm = vno - 2 * c_out / (g - 1)
         vnb = 0.5 * (rp + rm)
         cb = 0.25 * (g - 1) * (rp - rm)
-        out = vnb > 0
+        vgn = self.vgj[:, -1] / m.sj_len[:, -1] if np.ndim(self.vgj) else 0.0   # the boundary's normal speed
+        out = np.real(vnb - vgn) > 0
         # entropy p / rho^gamma: inside at outflow, the free stream's (1 / gamma) at inflow
         s = np.where(out, p0 / r0 ** g, 1 / g)
         ut = np.where(out, u0 - vn0 * m.fnx, ui - vno * m.fnx)
@@ -193,19 +249,26 @@ class Euler:
         m = self.m
         rho, u, v, p = st["prim"]
         Fx, Fy = self.fluxes(W, rho, u, v, p)
+        vgi, vgj = self.vgi, self.vgj
+        moving = np.ndim(vgj) > 0
         Fi = 0.5 * ((Fx + np.roll(Fx, 1, axis=1)) * m.si[0] + (Fy + np.roll(Fy, 1, axis=1)) * m.si[1])
+        if moving:                                          # the flux relative to the moving face
+            Fi = Fi - 0.5 * (W + np.roll(W, 1, axis=1)) * vgi
         R = np.roll(Fi, -1, axis=1) - Fi
-        Fj = np.empty((4, m.NI, m.NJ + 1))
+        Fj = np.empty((4, m.NI, m.NJ + 1), dtype=np.result_type(W, m.sj, vgj))
         Fj[:, :, 1:-1] = 0.5 * ((Fx[:, :, :-1] + Fx[:, :, 1:]) * m.sj[0, :, 1:-1]
                                 + (Fy[:, :, :-1] + Fy[:, :, 1:]) * m.sj[1, :, 1:-1])
         pw = st["pw"]
         Fj[0, :, 0] = 0.0
         Fj[1, :, 0] = pw * m.sj[0, :, 0]
         Fj[2, :, 0] = pw * m.sj[1, :, 0]
-        Fj[3, :, 0] = 0.0
+        Fj[3, :, 0] = pw * vgj[:, 0] if moving else 0.0    # the pressure's work on a moving wall
         Wb, rb, ub, vb, pb = st["far"]
         fbx, fby = self.fluxes(Wb[:, :, None], rb[:, None], ub[:, None], vb[:, None], pb[:, None])
         Fj[:, :, -1] = fbx[:, :, 0] * m.sj[0, :, -1] + fby[:, :, 0] * m.sj[1, :, -1]
+        if moving:
+            Fj[:, :, 1:-1] -= 0.5 * (W[:, :, :-1] + W[:, :, 1:]) * vgj[:, 1:-1]
+            Fj[:, :, -1] -= Wb * vgj[:, -1]
         R += Fj[:, :, 1:] - Fj[:, :, :-1]
         return R
 
@@ -217,12 +280,13 @@ class Euler:
         Q = W.copy()
         Q[3] = W[3] + p                                     # rho H in the energy row
         # i direction (periodic)
-        nu = np.abs(np.roll(p, -1, 0) - 2 * p + np.roll(p, 1, 0)) / (np.roll(p, -1, 0) + 2 * p + np.roll(p, 1, 0))
-        e2 = self.k2 * np.maximum(np.maximum(np.roll(nu, 2, 0), np.roll(nu, 1, 0)), np.maximum(nu, np.roll(nu, -1, 0)))
-        e4 = np.maximum(0.0, self.k4 - e2)
-        r = np.abs(u * m.si[0] + v * m.si[1]) + c * m.si_len        # spectral radius on face i with cell i's state
+        vgi, vgj = self.vgi, self.vgj
+        nu = _abs(np.roll(p, -1, 0) - 2 * p + np.roll(p, 1, 0)) / (np.roll(p, -1, 0) + 2 * p + np.roll(p, 1, 0))
+        e2 = self.k2 * _max(_max(np.roll(nu, 2, 0), np.roll(nu, 1, 0)), _max(nu, np.roll(nu, -1, 0)))
+        e4 = _max(self.k4 - e2, 0.0)
+        r = _abs(u * m.si[0] + v * m.si[1] - vgi) + c * m.si_len   # spectral radius on face i with cell i's state
         ul, vl, cl = np.roll(u, 1, 0), np.roll(v, 1, 0), np.roll(c, 1, 0)
-        lam = 0.5 * (r + np.abs(ul * m.si[0] + vl * m.si[1]) + cl * m.si_len)
+        lam = 0.5 * (r + _abs(ul * m.si[0] + vl * m.si[1] - vgi) + cl * m.si_len)
         A, B, D = np.roll(Q, 2, 1), np.roll(Q, 1, 1), np.roll(Q, -1, 1)
         d = lam * (e2 * (Q - B) - e4 * (D - 3 * Q + 3 * B - A))
         Dres = np.roll(d, -1, axis=1) - d
@@ -233,16 +297,17 @@ class Euler:
         Qb[3] = Wb[3] + pb
         Qp = np.concatenate([(2 * Q[:, :, 0] - Q[:, :, 1])[:, :, None], Q, Qb[:, :, None]], axis=2)
         pp = np.concatenate([(2 * p[:, 0] - p[:, 1])[:, None], p, pb[:, None]], axis=1)
-        nu = np.abs(pp[:, 2:] - 2 * pp[:, 1:-1] + pp[:, :-2]) / (pp[:, 2:] + 2 * pp[:, 1:-1] + pp[:, :-2])
+        nu = _abs(pp[:, 2:] - 2 * pp[:, 1:-1] + pp[:, :-2]) / (pp[:, 2:] + 2 * pp[:, 1:-1] + pp[:, :-2])
         nup = np.concatenate([nu[:, :1], nu, nu[:, -1:]], axis=1)
         NJ = m.NJ
-        e2 = self.k2 * np.maximum(np.maximum(nup[:, 0:NJ - 1], nup[:, 1:NJ]), np.maximum(nup[:, 2:NJ + 1], nup[:, 3:]))
-        e4 = np.maximum(0.0, self.k4 - e2)
+        e2 = self.k2 * _max(_max(nup[:, 0:NJ - 1], nup[:, 1:NJ]), _max(nup[:, 2:NJ + 1], nup[:, 3:]))
+        e4 = _max(self.k4 - e2, 0.0)
         sx, sy, sl = m.sj[0, :, 1:-1], m.sj[1, :, 1:-1], m.sj_len[:, 1:-1]
-        lam = 0.5 * (np.abs(u[:, :-1] * sx + v[:, :-1] * sy) + c[:, :-1] * sl
-                     + np.abs(u[:, 1:] * sx + v[:, 1:] * sy) + c[:, 1:] * sl)
+        vg = vgj[:, 1:-1] if np.ndim(vgj) else 0.0
+        lam = 0.5 * (_abs(u[:, :-1] * sx + v[:, :-1] * sy - vg) + c[:, :-1] * sl
+                     + _abs(u[:, 1:] * sx + v[:, 1:] * sy - vg) + c[:, 1:] * sl)
         A, B, C, D = Qp[:, :, 0:NJ - 1], Qp[:, :, 1:NJ], Qp[:, :, 2:NJ + 1], Qp[:, :, 3:]
-        dj = np.zeros((4, m.NI, NJ + 1))
+        dj = np.zeros((4, m.NI, NJ + 1), dtype=np.result_type(W, m.sj, vgj))
         dj[:, :, 1:-1] = lam * (e2 * (C - B) - e4 * (D - 3 * C + 3 * B - A))
         Dres += dj[:, :, 1:] - dj[:, :, :-1]
         return Dres
@@ -254,12 +319,17 @@ class Euler:
         return {"prim": prim, "pw": pw, "far": self.far_state(*prim)}
 
     def time_step(self, st):
-        """Local time step per cell: CFL x area over the sum of the two directions' spectral radii."""
+        """Local time step per cell: CFL x area over the sum of the two directions' spectral radii (with the
+        velocity relative to the moving faces)."""
         m = self.m
         rho, u, v, p = st["prim"]
         c = np.sqrt(GAMMA * p / rho)
-        li = np.abs(u * m.si_c[0] + v * m.si_c[1]) + c * np.hypot(m.si_c[0], m.si_c[1])
-        lj = np.abs(u * m.sj_c[0] + v * m.sj_c[1]) + c * np.hypot(m.sj_c[0], m.sj_c[1])
+        gi = gj = 0.0
+        if np.ndim(self.vgj):
+            gi = 0.5 * (self.vgi + np.roll(self.vgi, -1, axis=1))
+            gj = 0.5 * (self.vgj[:, :-1] + self.vgj[:, 1:])
+        li = np.abs(u * m.si_c[0] + v * m.si_c[1] - gi) + c * np.hypot(m.si_c[0], m.si_c[1])
+        lj = np.abs(u * m.sj_c[0] + v * m.sj_c[1] - gj) + c * np.hypot(m.sj_c[0], m.sj_c[1])
         return self.cfl * m.area / (li + lj)
 
     def smooth(self, R):
@@ -270,11 +340,19 @@ class Euler:
         return R @ self.irs_j
 
     # -- iteration ---------------------------------------------------------------------------------------------
-    def step(self):
-        """One 5-stage Runge-Kutta step; returns (rms density residual, c_l, c_d) and updates the vortex's Gamma."""
+    def step(self, bdf: tuple | None = None):
+        """One 5-stage Runge-Kutta step; returns (rms density residual, c_l, c_d) and updates the vortex's Gamma.
+
+        ``bdf = (dt, a0, S)``: a pseudo-time step of dual time stepping, the residual with the physical time
+        derivative area (a0 W - S) / dt added (second-order backward differences: a0 = 3/2, S = 2 W^n - W^(n-1) / 2),
+        its a0 / dt part taken point-implicitly in the local pseudo-time step."""
         W0 = self.W
         st = self.state(W0)
-        dt_a = self.time_step(st) / self.m.area
+        dt_loc = self.time_step(st)
+        if bdf is not None:
+            dt, a0, S = bdf
+            dt_loc = dt_loc / (1 + a0 * dt_loc / dt)
+        dt_a = dt_loc / self.m.area
         W = W0
         Dis = None
         res0 = None
@@ -285,13 +363,15 @@ class Euler:
                 Dn = self.dissipation(W, st)
                 Dis = Dn if Dis is None else b * Dn + (1 - b) * Dis
             R = self.convective(W, st) - Dis
+            if bdf is not None:
+                R = R + self.m.area * (a0 * W - S) / dt
             if k == 0:
                 res0 = R[0] / self.m.area
             W = W0 - a * self.smooth(dt_a * R)
         self.W = W
         pw = self.wall_pressure(self.prim(W)[3])
         cl, cd = self.forces(pw)
-        if self.vortex:
+        if self.vortex and not self.vortex_held:
             self.gamma_circ = 0.5 * cl * self.mach
         return float(np.sqrt(np.mean(res0 ** 2))), cl, cd
 
