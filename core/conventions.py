@@ -36,8 +36,8 @@ from __future__ import annotations
 import math
 
 __all__ = ["MOTIONS", "OUTPUTS", "ROM_METHODS", "ROM_ALIASES", "ROM_NAMES", "rom_method", "FAR_FIELDS", "EIGEN_FAR_FIELD",
-           "far_field_name", "SHOCK_MODELS", "SHOCK_MODEL_HELP", "count_range", "DEFAULT_STATES", "MIN_STATES",
-           "check_states", "SECTION_PRESETS", "SHARP_TE", "MIN_MACH", "Note"]
+           "far_field_name", "EQUATIONS", "SHOCK_MODELS", "SHOCK_MODEL_HELP", "count_range", "DEFAULT_STATES",
+           "MIN_STATES", "check_states", "SECTION_PRESETS", "SHARP_TE", "MIN_MACH", "Note"]
 
 MOTIONS = ("plunge", "pitch")
 OUTPUTS = ("cl", "cm")
@@ -66,6 +66,10 @@ FAR_FIELDS = ("layer", "local")
 #: the layer their error below omega_bar 0.2 grew tenfold (NACA 64A010 M 0.79, 37 and 73 states). The flutter
 #: models, whose shift is tuned to the flutter frequency, and the direct response use the layer.
 EIGEN_FAR_FIELD = "local"
+#: The flow equations of the unsteady commands, the default first: the project's full potential, or the Euler
+#: equations of the reference (core.references.euler_unsteady: JST finite volumes on the same grid, the shocks
+#: captured with their own entropy and vorticity, the characteristic far field).
+EQUATIONS = ("full-potential", "euler")
 #: Shock models of the steady full potential, the default first (core.entropy).
 SHOCK_MODELS = ("vorticity", "entropy", "isentropic")
 #: What each shock model is, in one sentence (the command line's and the explorer's help).

@@ -28,6 +28,7 @@ It shares no code with the full potential: it takes only the grid's node coordin
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -38,7 +39,7 @@ from ..sparse_lu import factorise
 from .euler import Euler, Mesh
 
 __all__ = ["RigidMotion", "SteadyEuler", "steady_euler", "LinearisedEuler", "EulerResponse", "MarchResult",
-           "march", "bdf2_symbol", "first_harmonic"]
+           "march", "bdf2_symbol", "first_harmonic", "vg_flutter", "wake_delay"]
 
 MOTIONS = ("plunge", "pitch")
 STEP = 1e-30  # complex step
@@ -362,6 +363,40 @@ class LinearisedEuler:
                              f"not {self.axis}")
         r = self.response(omega_bar)
         return qhat_from_coefficients(r["plunge"].cl, r["pitch"].cl, r["plunge"].cm, r["pitch"].cm)
+
+
+VG_SAMPLES = (0.02, 2.0, 16)  # default omega_bar samples of vg_flutter: log-spaced from, to, count
+VG_RTOL = 1e-5  # relative tolerance of the crossing frequency refined with direct solves
+
+
+def vg_flutter(lin: LinearisedEuler, section, omega_bar=None, progress=None):
+    """V-g flutter (31) of the typical section with the linearised Euler aerodynamics (pitch axis: the section's
+    elastic axis): Qhat solved directly at the samples ``omega_bar`` (default VG_SAMPLES, one LU each), the branches
+    tracked on 200 frequencies of a cubic spline of Qhat in log omega between them, and the g = 0 crossing then
+    refined with direct solves (Brent's method to VG_RTOL, core.typical_section.vg_flutter_refined on a bracket of
+    +-3 % about the spline's crossing). Returns a core.typical_section.VgResult (its branches from the spline)."""
+    from scipy.interpolate import CubicSpline
+
+    from ..typical_section import vg_flutter_refined
+
+    w = np.geomspace(*VG_SAMPLES) if omega_bar is None else np.unique(np.asarray(omega_bar, float))
+    q = []
+    for k, wk in enumerate(w):
+        q.append(lin.qhat(section, [wk])[0])
+        if progress is not None:
+            progress(k + 1, w.size)
+    spline = CubicSpline(np.log(w), np.array(q), axis=0)
+    dense = np.geomspace(w[0], w[-1], 200)
+    coarse = vg_flutter_refined(section, lambda x: spline(np.log(np.atleast_1d(x))), dense, 1e-9)
+    if not coarse.found:
+        return coarse
+    bracket = coarse.omega_bar * np.array([0.97, 1.0, 1.03])
+    fine = vg_flutter_refined(section, lambda x: lin.qhat(section, np.atleast_1d(x)), bracket, VG_RTOL)
+    if not fine.found:  # the crossing left the bracket with the direct solves: keep the spline's
+        return coarse
+    return dataclasses.replace(fine, branch_omega_bar=coarse.branch_omega_bar, branch_u_bar=coarse.branch_u_bar,
+                               branch_g=coarse.branch_g, branch_frequency_ratio=coarse.branch_frequency_ratio,
+                               branch_z=coarse.branch_z, flutter_branch=coarse.flutter_branch)
 
 
 # ----------------------------------------------------------------------------------------------------------------------

@@ -47,6 +47,7 @@ from .common import (
     version,
     warnings_to,
 )
+from .euler import add_equations_argument, check_euler_options, response_result
 from .guards import check_output_file, far_field_for, warn_unresolved
 
 NAME = "response"
@@ -74,6 +75,7 @@ def add_parser(sub) -> None:
     rs.add_argument("--json", action="store_true",
                     help="print one JSON object (the response, its timings and the case) on stdout")
     add_response_options(rs, RESPONSE_METHODS)
+    add_equations_argument(rs, "--method direct")
     rs.set_defaults(func=cmd_response)
 
 
@@ -206,7 +208,12 @@ def cmd_response(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
     omega = parse_omega(args.omega)
     solve_response = RESPONSE_METHODS[args.method]
     options = response_options(args)
+    check_euler_options(args, "method", "direct")
     case = flow_case(args)
+    if args.equations == "euler":
+        warn_unresolved(omega, case.grid, stderr)
+        with progress_line(args, stderr) as progress, blas_threads(1):
+            return emit(args, stdout, plain(response_result(case, axis, omega, motion, progress)), format_response)
     case = dataclasses.replace(case, far_field=far_field_for(args, stderr, eigen_search=args.method == "eigen"))
     warn_unresolved(omega, case.grid, stderr)
     # Single-threaded BLAS: the work is sparse LUs and many small dense products, which threaded OpenBLAS makes no

@@ -1,0 +1,119 @@
+"""``--equations euler`` of ``eigenfoil response`` and ``eigenfoil flutter --method vg``: the same case solved with
+the unsteady Euler reference (core.references.euler_unsteady) instead of the full potential, and its result in the
+shape of the full potential's (the same JSON keys and text), with ``equations`` "euler", the far field
+"characteristic" and no shock model (the Euler equations capture their shocks with their own entropy and
+vorticity)."""
+from __future__ import annotations
+
+import argparse
+import time
+
+from eigenfoil.core.conventions import EQUATIONS, FAR_FIELDS, SHOCK_MODELS
+
+from .common import InputError, NoConvergence, structure_json
+
+EULER_FAR_FIELD = "characteristic"
+#: The Euler reference's steady solve: Runge-Kutta/JST to this many orders, then Newton's method to this residual.
+STEADY_DROP = 5.0
+STEADY_RESIDUAL = 1e-8
+
+
+def add_equations_argument(p: argparse.ArgumentParser, only: str) -> None:
+    """--equations full-potential|euler (core.conventions.EQUATIONS); ``only`` says which method Euler takes."""
+    p.add_argument("--equations", default=EQUATIONS[0], choices=EQUATIONS, metavar="|".join(EQUATIONS),
+                   help="full-potential (default, the project's model) or euler: the unsteady Euler reference "
+                   f"(JST finite volumes on the same grid, time-linearised; {only}; several seconds per frequency "
+                   "on 129x51)")
+
+
+def check_euler_options(args: argparse.Namespace, method_option: str, method: str) -> None:
+    """InputError, before any work, for an option that the Euler equations do not take."""
+    if getattr(args, "equations", EQUATIONS[0]) != "euler":
+        return
+    if getattr(args, "method", method) != method:
+        raise InputError(f"argument --equations euler: only with --{method_option} {method}")
+    if getattr(args, "far_field", None) not in (None, FAR_FIELDS[0]):
+        raise InputError("argument --far-field: not with --equations euler (its far field is the characteristic "
+                         "condition on the outer circle)")
+    if getattr(args, "shock_model", SHOCK_MODELS[0]) != SHOCK_MODELS[0]:
+        raise InputError("argument --shock-model: not with --equations euler (the Euler equations capture their "
+                         "shocks themselves)")
+
+
+def steady_euler(case, progress):
+    """The steady Euler flow of ``case`` (a common.FlowCase); NoConvergence (exit 3) if it is not converged."""
+    from eigenfoil.core.references.euler_unsteady import steady_euler as solve
+
+    if progress:
+        progress.show(f"Euler: steady flow of {case.describe()} (Runge-Kutta/JST, then Newton's method)")
+    try:
+        flow = solve(case.grid.x, case.grid.y, case.mach, case.alpha, drop=STEADY_DROP)
+    except FloatingPointError as exc:
+        raise NoConvergence(f"the steady Euler solution diverged for {case.describe()}: {exc}") from None
+    if not flow.residual <= STEADY_RESIDUAL:
+        raise NoConvergence(f"the steady Euler solution did not converge for {case.describe()}: residual "
+                            f"{flow.residual:.3g} after {flow.iterations} Runge-Kutta and {flow.newton_steps} Newton "
+                            f"steps, target {STEADY_RESIDUAL:g}; try a lower --mach or --alpha")
+    return flow
+
+
+def _case_keys(case, flow, lin) -> dict:
+    ni, nj = case.grid.shape
+    return {"airfoil": case.foil.name, "mach": case.mach, "alpha": case.alpha, "grid": [ni, nj],
+            "radius": case.grid.radius, "far_field": EULER_FAR_FIELD, "shock_model": None, "equations": "euler",
+            "n_unknowns": lin.n, "steady_seconds": flow.seconds, "linearise_seconds": lin.seconds}
+
+
+def response_result(case, axis: float, omega, motion: str, progress) -> dict:
+    """The JSON of ``eigenfoil response --equations euler`` (the keys of the full potential's direct response)."""
+    from eigenfoil.core.references.euler_unsteady import LinearisedEuler
+
+    flow = steady_euler(case, progress)
+    if progress:
+        progress.show(f"Euler: linearising about the steady flow (complex-step Jacobian), pitch axis x/c = {axis:g}")
+    lin = LinearisedEuler(flow, axis)
+    t0 = time.perf_counter()
+    r = lin.response(omega, progress.frequencies(omega) if progress else None)[motion]
+    seconds = time.perf_counter() - t0
+    return {**_case_keys(case, flow, lin), "motion": motion, "axis": axis, "omega": [float(w) for w in omega],
+            "cl": [[c.real, c.imag] for c in r.cl], "cm": [[c.real, c.imag] for c in r.cm], "method": "direct",
+            "seconds": seconds, "seconds_per_frequency": seconds / max(1, len(omega))}
+
+
+def flutter_result(case, section, omega, with_branches: bool, progress) -> dict:
+    """The JSON of ``eigenfoil flutter --method vg --equations euler`` (the keys of the full potential's V-g);
+    ``omega``: the direct samples (None: the reference's default, VG_SAMPLES)."""
+    import numpy as np
+
+    from eigenfoil.core.references.euler_unsteady import VG_SAMPLES, LinearisedEuler, vg_flutter
+
+    t0 = time.perf_counter()
+    flow = steady_euler(case, progress)
+    t1 = time.perf_counter()
+    if progress:
+        progress.show(f"Euler: linearising about the elastic axis x = {section.elastic_axis:g}")
+    lin = LinearisedEuler(flow, section.elastic_axis)
+    t2 = time.perf_counter()
+    w = np.geomspace(*VG_SAMPLES) if omega is None else np.asarray(omega, float)
+    if progress:
+        progress.show(f"Euler V-g: direct response at {w.size} frequencies, then the g = 0 crossing refined")
+    vg = vg_flutter(lin, section, w, progress.frequencies(w) if progress else None)
+    t3 = time.perf_counter()
+    found = vg.found
+    keys = _case_keys(case, flow, lin)
+    out = {"method": "vg", "states": None, "shift": None,
+           **{k: keys[k] for k in ("airfoil", "mach", "alpha", "grid", "radius", "far_field", "shock_model",
+                                   "equations")},
+           "structure": structure_json(section), "steady_cl": flow.cl, "flutter": found,
+           "message": (f"flutter at u_bar = {vg.reduced_velocity:.5g} (speed index {vg.speed_index:.5g}), "
+                       f"omega/omega_alpha = {vg.frequency_ratio:.4g}, omega_bar = {vg.omega_bar:.4g}") if found else
+           f"no flutter (g = 0 crossing) for omega_bar in [{w.min():g}, {w.max():g}]",
+           "reduced_velocity": vg.reduced_velocity if found else None,
+           "speed_index": vg.speed_index if found else None,
+           "frequency_ratio": vg.frequency_ratio if found else None,
+           "omega_bar": vg.omega_bar if found else None, "omega": w,
+           "timings": {"steady": t1 - t0, "linearise": t2 - t1, "vg": t3 - t2, "total": t3 - t0}}
+    if with_branches:
+        out["vg_branches"] = {"omega_bar": vg.branch_omega_bar, "u_bar": vg.branch_u_bar, "g": vg.branch_g,
+                              "frequency_ratio": vg.branch_frequency_ratio}
+    return out
