@@ -233,9 +233,9 @@ def make_ogrid(
     x[-1], y[-1] = x[0], y[0]
     grid = OGrid(x=x, y=y, t=t, radius=float(radius), airfoil=airfoil)
     if not grid.quality()["all_cells_valid"]:
-        raise GridError(f"the {ni}x{nj} grid around {airfoil.name} has folded cells (its contour turns faster than "
-                        "the grid lines can follow); try more nodes around (--grid, e.g. 257x51), a smaller --radius "
-                        "or a smoother coordinate file")
+        raise GridError(f"the {ni}x{nj} grid around {airfoil.name} has folded cells: its wall-normal lines cross "
+                        "where the contour turns sharply (a bump, notch or kink in the coordinates); smooth the "
+                        "contour (finer grids resolve such a feature and fold more; --radius does not help)")
     return grid
 
 

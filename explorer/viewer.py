@@ -138,6 +138,8 @@ def check_rrd_file(path) -> Path:
         raise ViewerError(f"{str(path)!r} is a folder, not an .rrd file")
     if p.suffix != ".rrd":
         raise ViewerError(f"{str(path)!r} is not an .rrd file (expected the suffix .rrd)")
+    if not p.is_file():  # a FIFO would block the open below (and the viewer) for ever, a device never end
+        raise ViewerError(f"{str(path)!r} is not a regular file")
     try:
         with open(p, "rb") as fh:
             head = fh.read(4)

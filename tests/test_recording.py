@@ -603,7 +603,9 @@ def test_interrupting_a_served_recording_leaves_nothing(tmp_path, rerun_env):
 # ----------------------------------------------------------------------------------------------------------------------
 # progress on a terminal
 
-SMALL = ["--airfoil", "naca0012", "--alpha", "0", "--grid", "33x13", "--states", "12", "--count", "4"]
+# --far-field local given: without it the eigenmode search takes local with a note line on stderr (issue 38)
+SMALL = ["--airfoil", "naca0012", "--alpha", "0", "--grid", "33x13", "--states", "12", "--count", "4", "--far-field",
+         "local"]
 SMALL_CASE = ["record", *SMALL, "--mach", "0.5", "--omega", "0:1:3", "--modes", "1", "--phases", "2"]
 SMALL_SWEEP = ["record", "boundary", *SMALL, "--mach", "0.5,0.6"]
 

@@ -37,7 +37,7 @@ from .common import (
     typical_section,
     write_plot_file,
 )
-from .guards import MAX_RESUME_BYTES, check_output_file
+from .guards import MAX_RESUME_BYTES, check_output_file, states_for_grid
 
 SCHEDULER_ENV = "EIGENFOIL_SCHEDULER"
 
@@ -105,6 +105,7 @@ def cmd_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
         make_ogrid(foil, ni, nj, radius)  # grid checks before any work is sent out
     except (AirfoilError, GridError, ValueError) as exc:
         raise InputError(one_line(exc)) from None
+    states_for_grid(states, ni, nj)
     out = check_output_file(args.output, "-o", max_existing=MAX_RESUME_BYTES)  # a read-only folder: refused now
     plot = plot_path(args)
     scheduler = args.scheduler or os.environ.get(SCHEDULER_ENV) or None

@@ -38,6 +38,8 @@ from .common import (
     typical_section,
     write_plot_file,
 )
+from .euler import add_equations_argument, check_euler_options, flutter_result
+from .guards import states_for_grid
 
 NAME = "flutter"
 HELP = "flutter point of a typical section (root locus of the Arnoldi-Ritz model, or V-g)"
@@ -67,6 +69,7 @@ def add_parser(sub) -> None:
     add_plot_argument(fl, "the root locus (--method rom): Re and Im of lam_tau of the structural branches against "
                       "u_bar, the flutter point marked")
     fl.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_equations_argument(fl, "--method vg")
     fl.set_defaults(func=cmd_flutter)
 
 
@@ -101,10 +104,15 @@ def cmd_flutter(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int
     plot = plot_path(args)
     if plot is not None and args.method != "rom":
         raise InputError("argument --plot: the root locus plot needs --method rom")
+    check_euler_options(args, "method", "vg")
     case = flow_case(args)
+    if args.method == "rom":
+        states_for_grid(states, *case.grid.shape)
 
     with progress_line(args, stderr) as progress, blas_threads(1):
-        if args.method == "rom":
+        if args.equations == "euler":
+            result = flutter_result(case, section, None if args.omega is None else omega, args.locus, progress)
+        elif args.method == "rom":
             result = _flutter_rom(case, section, states, shift, u_max, args.locus or plot is not None, progress)
         else:
             result = _flutter_vg(case, section, omega, args.locus, progress)
@@ -218,7 +226,8 @@ def format_flutter(r: dict) -> str:
            if r["method"] == "rom" else f"V-g from the direct response ({len(r['omega'])} frequencies, refined)")
     lines = [
         f"airfoil    {r['airfoil']}  M = {r['mach']:g}, alpha = {r['alpha']:g} deg, {ni}x{nj} grid, steady c_l "
-        f"{r['steady_cl']:.4f} ({r['shock_model']} shocks)",
+        f"{r['steady_cl']:.4f} ("
+        + ("the Euler equations" if r.get("equations") == "euler" else f"{r['shock_model']} shocks") + ")",
         f"structure  a = {s['a']:g}, x_alpha = {s['x_alpha']:g}, r_alpha^2 = {s['r_alpha2']:g}, mu = {s['mu']:g}, "
         f"omega_h/omega_alpha = {s['omega_ratio']:g} (elastic axis x/c = {s['elastic_axis']:g})",
         f"method     {how}",

@@ -177,3 +177,14 @@ def warn_unresolved(omega, grid, stderr: TextIO, option: str = "--omega") -> Non
                      f"resolves (about {limit:.3g}: {NODES_PER_WAVE} wall nodes per convected wavelength 2 pi / "
                      "omega_bar); the loads above it are not those of the flow (use a finer --grid)\n")
         stderr.flush()
+
+
+def states_for_grid(states: int, ni: int, nj: int) -> int:
+    """``states`` if an Arnoldi-Ritz model of that size can exist on an ni x nj grid, else InputError before any work:
+    at most twice its nodes (the Krylov vectors of the quadratic pencil have 2N entries, N the linearised unknowns,
+    a little above the nodes; a model as large as that is the full system, and takes minutes on a 17x7 grid)."""
+    most = 2 * ni * nj
+    if states > most:
+        raise InputError(f"argument --states: at most {most} on a {ni}x{nj} grid (twice its nodes: its linearised "
+                         f"system has about that many Krylov directions), got {states}")
+    return states
