@@ -9,10 +9,10 @@
 * Outputs, in this order: OUTPUTS -- c_l positive up (normal to the free stream), c_m positive nose-up about the
   pitch axis; reference length c. Unsteady coefficients are complex amplitudes per unit motion.
 * Reduced-order methods: ROM_METHODS, with the older spellings of ROM_ALIASES accepted everywhere.
-* Far fields of the unsteady flow: FAR_FIELDS, the first the default -- "layer" (the absorbing layer beyond the outer
-  circle, core.absorbing_layer) and "local" (the one-way condition on the outer circle itself, core.far_field) --
-  except for analyses that compute every eigenmode of a region of the complex plane, whose default is
-  EIGEN_FAR_FIELD ("local": the layer's own modes would crowd such a region).
+* Far fields of the unsteady flow: FAR_FIELDS, the first the one default of every command -- "layer" (the absorbing
+  layer beyond the outer circle, core.absorbing_layer) and "local" (the one-way condition on the outer circle
+  itself, core.far_field) -- and EIGEN_FAR_FIELD ("local"), taken with a note by the analyses that compute every
+  eigenmode of a region of the complex plane, which cannot work on the layer (its own modes crowd such a region).
 * Shock models of the steady full potential: SHOCK_MODELS, the first the default -- "vorticity" (the shocks'
   total-pressure loss convected downstream, the streams behind them at the isentropic pressure of the potential,
   core.entropy; since 2026-12-24 the default, nearest the Euler equations on average and in the worst case on every
@@ -58,13 +58,15 @@ def rom_method(name: str) -> str:
 
 #: Far fields of the linearised unsteady flow, the default first.
 FAR_FIELDS = ("layer", "local")
-#: The default far field of the analyses that compute every eigenmode in a region (the eigen command, the eigenmode
-#: model, recordings and the explorer, which show spectra): the absorbing layer adds four auxiliary unknowns per layer
+#: The far field of the analyses that compute every eigenmode in a region (the eigen command, the eigenmode model,
+#: recordings with their eigenmodes; the command line says so in a note line): the absorbing layer adds four
+#: auxiliary unknowns per layer
 #: element whose eigenvalues lie on and near the negative real axis from -0.1 to about -4.7, hundreds of them within
 #: |lambda - 0.5j| < 0.8 on 33 x 13 already (the paper's ROM1 circle), so that a region near the origin holds mostly
-#: the layer's modes. Also the response's fixed-shift Arnoldi-Ritz models (about 0.5 + 0.5j over 0..2) use it: with
-#: the layer their error below omega_bar 0.2 grew tenfold (NACA 64A010 M 0.79, 37 and 73 states). The flutter
-#: models, whose shift is tuned to the flutter frequency, and the direct response use the layer.
+#: the layer's modes. The other analyses take the layer, the one default (issue 38), the response's fixed-shift
+#: Arnoldi-Ritz models too, though with the layer their error below omega_bar 0.2 grew tenfold (NACA 64A010 M 0.79,
+#: 37 and 73 states: --far-field local gives the other); the flutter models, whose shift is tuned to the flutter
+#: frequency, are as accurate with it.
 EIGEN_FAR_FIELD = "local"
 #: The flow equations of the unsteady commands, the default first: the project's full potential, or the Euler
 #: equations of the reference (core.references.euler_unsteady: JST finite volumes on the same grid, the shocks
