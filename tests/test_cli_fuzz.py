@@ -247,8 +247,10 @@ def run_case(argv: list[str], case: Path, fix: Path) -> dict:
         signal.signal(signal.SIGALRM, old)
         os.chdir(cwd)
     files = sorted(str(p.relative_to(case)) for p in case.rglob("*"))
+    outputs = [argv[k + 1] for k, a in enumerate(argv[:-1]) if a in ("-o", "--output", "--plot", "--save-model")]
+    written = {o: os.path.getsize(o) for o in outputs if o.startswith(str(case) + os.sep) and os.path.isfile(o)}
     return {"argv": argv, "code": code, "stdout": out.getvalue(), "stderr": err.getvalue(), "escaped": escaped,
-            "files": files, "seconds": time.perf_counter() - t0}
+            "files": files, "seconds": time.perf_counter() - t0, "outputs": outputs, "written": written}
 
 
 def child_main() -> None:
@@ -293,6 +295,8 @@ def problems(o: dict) -> list[str]:
         found.append(f"temporary files left: {junk}")
     if o["code"] != 0 and o["files"]:
         found.append(f"files left by a failed run: {o['files']}")
+    if o["code"] == 0 and any(o["written"].get(out, 0) == 0 for out in o["outputs"]):
+        found.append(f"an output missing or empty after exit 0: {o['outputs']}, written {o['written']}")
     if o["seconds"] > CASE_SECONDS:
         found.append(f"{o['seconds']:.0f} s")
     return found
