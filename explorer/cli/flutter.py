@@ -39,7 +39,7 @@ from .common import (
     write_plot_file,
 )
 from .euler import add_equations_argument, check_euler_options, flutter_result
-from .guards import states_for_grid
+from .guards import states_for_grid, warn_unresolved
 
 NAME = "flutter"
 HELP = "flutter point of a typical section (root locus of the Arnoldi-Ritz model, or V-g)"
@@ -108,6 +108,8 @@ def cmd_flutter(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int
     case = flow_case(args)
     if args.method == "rom":
         states_for_grid(states, *case.grid.shape)
+    elif args.omega is not None:
+        warn_unresolved(omega, case.grid, stderr)
 
     with progress_line(args, stderr) as progress, blas_threads(1):
         if args.equations == "euler":
