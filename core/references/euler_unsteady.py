@@ -139,9 +139,17 @@ def steady_euler(x, y, mach: float, alpha_deg: float, *, drop: float = 5.0, iter
         if res < 1e-11:
             steps -= 1
             break
-        dW, dG = _Jacobians(s, W, axis=0.25).solve(0.0, -R.ravel()[:, None], [-g_res])
-        W = W + dW[:, 0].real.reshape(W.shape)
-        gamma = gamma + dG[0].real
+        try:
+            dW, dG = _Jacobians(s, W, axis=0.25).solve(0.0, -R.ravel()[:, None], [-g_res])
+        except RuntimeError:  # a singular steady Jacobian (SuperLU): keep the Runge-Kutta state
+            steps -= 1
+            break
+        W1 = W + dW[:, 0].real.reshape(W.shape)
+        res1 = float(np.max(np.abs(residual(solver.moved(solver.m, gamma_circ=gamma + dG[0].real), W1)) / s.m.area))
+        if not res1 < res:  # Newton's method does not converge from here: keep the better state
+            steps -= 1
+            break
+        W, gamma = W1, gamma + dG[0].real
     s = solver.moved(solver.m, gamma_circ=gamma)
     res = float(np.max(np.abs(residual(s, W)) / s.m.area))
     s.W = W
