@@ -76,12 +76,15 @@ def parse_number(text: str) -> tuple[float | None, str | None]:
 
 
 def show_value(v, integer: bool = False) -> str:
-    """A control's value as its box shows it (6 significant digits; whole numbers without a point)."""
+    """A control's value as its box shows it: whole numbers without a point, others as the shortest text that reads
+    back as the same number (what was typed, 0.7512345), but at most 10 significant digits (a computed value such as
+    the tuned shift)."""
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         return repr(v)
     if integer or (float(v).is_integer() and abs(v) < 1e15):
         return str(int(v))
-    return f"{v:.6g}"
+    text = repr(float(v))
+    return text if len(text) <= 13 else f"{v:.10g}"
 
 
 def number_row(gui, label: str, lo: float, hi: float, step: float, value: float, hint: str | None = None):

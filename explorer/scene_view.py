@@ -31,12 +31,13 @@ log = logging.getLogger("eigenfoil.explorer")
 __all__ = ["SceneMixin", "grid_segments_near", "FOV_DEG", "TOP_VIEW", "OBLIQUE_VIEW"]
 
 FOV_DEG = 75.0  # viser's vertical field of view (ViserServer.initial_camera.fov)
-#: Cameras (position, look_at, up): the top view frames the Mach field (within VIEW_RADIUS = 1.6 chords of mid-chord)
-#: and the eigenmode surface beside it (MODE_OFFSET = 3 chords to the right, MODE_RADIUS = 1.1), -1.1 to 4.1 chords,
-#: in a square canvas (FOV_DEG: half the width seen is 0.77 times the height; SceneMixin.top_view fits it to a case's
-#: meshes); the panel is docked beside the canvas (Explorer._build_gui), so nothing of the scene is behind it. The
-#: oblique view shows both in perspective.
-TOP_VIEW = ((1.5, 0.0, 3.9), (1.5, 0.0, 0.0), (0.0, 1.0, 0.0))
+#: Cameras (position, look_at, up): the top view frames the Mach field (within VIEW_RADIUS = 1.6 chords of mid-chord,
+#: x from -1.15) and the eigenmode surface beside it (MODE_OFFSET = 3 chords to the right of it, MODE_RADIUS = 1.1: to
+#: x = 4.65), with 12 % to spare in a square canvas (FOV_DEG: half the width seen is 0.77 times the height); it is the
+#: page's first view (the initial camera), and the Top view button fits it to the case's meshes (SceneMixin.top_view).
+#: The panel is docked beside the canvas (Explorer._build_gui), so nothing of the scene is behind it. The oblique view
+#: shows both in perspective.
+TOP_VIEW = ((1.75, 0.0, 4.3), (1.75, 0.0, 0.0), (0.0, 1.0, 0.0))
 OBLIQUE_VIEW = ((1.9, -3.6, 2.6), (1.9, 0.0, 0.0), (0.0, 0.0, 1.0))
 
 

@@ -102,6 +102,8 @@ class StatusMixin:
                 self._running = None
                 with self._status_lock:
                     self._render_status()  # without the elapsed time
+                if not self.waiting() and self.progress_bar.visible:  # no wait left: no progress bar
+                    self.progress_bar.visible = False
 
         with self.worker._cv:  # a job of this kind already pending is replaced: the wait goes on
             if kind not in self.worker._pending:
