@@ -256,8 +256,8 @@ def test_item8_refused_inputs_say_what_is_wrong(tmp_path):
     """Item 8: misleading messages. ``--mach 1e-9`` advised "a lower --mach" (after a failed solve, exit 3); a flat
     plate and a miscounted Lednicer file were both "self-intersecting"; a folded grid advised "another wall
     spacing", which no command offers; ``flutter --method vg --states 40`` ignored --states; ``--states 2000`` on a
-    17x7 grid ran for many minutes and did not say how many states it kept. Now one line each, exit 2, saying
-    what is wrong and what to do."""
+    17x7 grid ran for many minutes and did not say how many states it kept (``eigen --count 2000`` on the layer
+    likewise). Now one line each, exit 2, saying what is wrong and what to do."""
     steady = ["steady", "--mach", "0.5", "--alpha", "1", "--grid", "33x13", "--airfoil"]
     line = one_line_error(run(["steady", *TINY, "--mach", "1e-9"]))
     assert "below 0.001" in line and "lower --mach" not in line
@@ -290,6 +290,8 @@ def test_item8_refused_inputs_say_what_is_wrong(tmp_path):
     t0 = time.perf_counter()
     line = one_line_error(run(["flutter", *TINY, "--mach", "0.5", "--states", "2000"]))
     assert "argument --states: at most 238 on a 17x7 grid" in line and "got 2000" in line
+    line = one_line_error(run(["eigen", *TINY, "--mach", "0.5", "--count", "2000", "--far-field", "layer"]))
+    assert "argument --count: at most 238 on a 17x7 grid" in line  # (it ran for minutes on the layer)
     assert time.perf_counter() - t0 < 10
 
 

@@ -38,7 +38,7 @@ from .common import (
     solve_and_linearise,
     warnings_to,
 )
-from .guards import far_field_for
+from .guards import count_for_grid, far_field_for
 
 NAME = "eigen"
 HELP = "eigenvalues of the linearised unsteady flow in a region of the complex plane"
@@ -106,6 +106,7 @@ def cmd_eigen(args: argparse.Namespace, stdout, stderr) -> int:
     shift = parse_shift(args.shift)
     region = parse_region(args)
     case = flow_case(args)
+    count_for_grid(args, *case.grid.shape)
     case = replace(case, far_field=far_field_for(args, stderr, eigen_search=True))
 
     with progress_line(args, stderr) as progress, blas_threads(1):

@@ -188,3 +188,17 @@ def states_for_grid(states: int, ni: int, nj: int) -> int:
         raise InputError(f"argument --states: at most {most} on a {ni}x{nj} grid (twice its nodes: its linearised "
                          f"system has about that many Krylov directions), got {states}")
     return states
+
+
+def count_for_grid(args: argparse.Namespace, ni: int, nj: int) -> None:
+    """InputError before any work when ``--count N`` asks for more eigenvalues than an ni x nj grid's system has
+    (about twice its nodes, as states_for_grid): the search would run for minutes to find them all."""
+    text = getattr(args, "count", None)
+    most = 2 * ni * nj
+    try:
+        n = int(text) if text is not None else 0
+    except ValueError:  # (parse_region says what is wrong with it)
+        return
+    if n > most:
+        raise InputError(f"argument --count: at most {most} on a {ni}x{nj} grid (twice its nodes: about the number of "
+                         f"eigenvalues its linearised system has), got {n}")

@@ -50,7 +50,7 @@ from .common import (
     sigterm_as_interrupt,
     typical_section,
 )
-from .guards import check_output_file, far_field_for, states_for_grid, warn_unresolved
+from .guards import check_output_file, count_for_grid, far_field_for, states_for_grid, warn_unresolved
 
 DEFAULT_CIRCLE = (0.0, 0.5, 0.8)  # ROM1 of the paper: the eigenvalues within 0.8 of 0.5j
 
@@ -202,6 +202,7 @@ def cmd_record(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int:
         raise InputError(f"argument --omega: frequencies must differ by at least 1/{R.TIMELINE_SCALE}")
     case_in = flow_case(args)  # checks M, alpha, grid, radius, airfoil; builds the grid once (a cheap check)
     states_for_grid(states, *case_in.grid.shape)
+    count_for_grid(args, *case_in.grid.shape)
     case_in = replace(case_in, far_field=far_field_for(args, stderr, eigen_search=True))
     warn_unresolved(omega, case_in.grid, stderr)
 
@@ -409,6 +410,7 @@ def cmd_record_boundary(args: argparse.Namespace, stdout: TextIO, stderr: TextIO
     except ValueError as exc:
         raise InputError(f"argument --mach: {one_line(exc)}") from None
     states_for_grid(states, *case_in.grid.shape)
+    count_for_grid(args, *case_in.grid.shape)
     case_in = replace(case_in, far_field=far_field_for(
         args, stderr, eigen_search=not args.no_eigenmodes,
         keep_layer="--no-eigenmodes keeps the layer, the far field of eigenfoil boundary"))

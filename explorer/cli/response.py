@@ -48,7 +48,7 @@ from .common import (
     warnings_to,
 )
 from .euler import add_equations_argument, check_euler_options, response_result
-from .guards import check_output_file, far_field_for, warn_unresolved
+from .guards import check_output_file, count_for_grid, far_field_for, warn_unresolved
 
 NAME = "response"
 HELP = "unsteady frequency response c_l(omega), c_m(omega) to plunge or pitch"
@@ -214,6 +214,7 @@ def cmd_response(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> in
         warn_unresolved(omega, case.grid, stderr)
         with progress_line(args, stderr) as progress, blas_threads(1):
             return emit(args, stdout, plain(response_result(case, axis, omega, motion, progress)), format_response)
+    count_for_grid(args, *case.grid.shape)
     case = dataclasses.replace(case, far_field=far_field_for(args, stderr, eigen_search=args.method == "eigen"))
     warn_unresolved(omega, case.grid, stderr)
     # Single-threaded BLAS: the work is sparse LUs and many small dense products, which threaded OpenBLAS makes no
