@@ -87,9 +87,9 @@ def test_progress_on_every_wait_the_eigenmode_build_included():
     assert late and not bare, bare[:3]
 
 
-def page_state(port: int, seconds: float = 1.5) -> str:
-    """Every text the server sends a newly connected page within ``seconds`` (the GUI's state replayed, then its
-    updates), joined: what a browser opened now would show."""
+def page_state(port: int, seconds: float = 5.0, settle: float = 0.15) -> str:
+    """The texts of the state the server replays to a newly connected page (its first frames, until none follows
+    for ``settle`` seconds; at most ``seconds``), joined: what a browser opened now shows, not what follows."""
     import msgspec
     import viser
     import zstandard
@@ -117,9 +117,9 @@ def page_state(port: int, seconds: float = 1.5) -> str:
     try:
         while time.time() - t0 < seconds:
             try:
-                raw = ws.recv(timeout=0.2)
+                raw = ws.recv(timeout=settle if texts else seconds)
             except TimeoutError:
-                continue
+                break
             # viser's frames: sizes of the msgpack payload (8 bytes, then 8 of its zstd form), the payload, binaries
             n = int.from_bytes(raw[8:16], "little")
             walk(msgspec.msgpack.decode(zstandard.ZstdDecompressor().decompress(raw[16:16 + n])))
@@ -135,7 +135,7 @@ def test_cli_explore_says_ready_only_when_the_page_is(tmp_path):
     the server sends them to a new page), and prints the model's progress before."""
     port = free_port()
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", PYTHONUNBUFFERED="1")
-    p = subprocess.Popen([sys.executable, "-m", "eigenfoil.explorer", "explore", "--grid", "33x13", "--states", "40",
+    p = subprocess.Popen([sys.executable, "-m", "eigenfoil.explorer", "explore", "--grid", "65x25", "--states", "40",
                           "--port", str(port)], cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
                          stderr=subprocess.PIPE, text=True)
     lines = []
