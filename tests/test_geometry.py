@@ -12,6 +12,7 @@ from importlib import resources
 import numpy as np
 import pytest
 
+from eigenfoil.core.conventions import Note
 from eigenfoil.core import geometry
 from eigenfoil.core.geometry import (
     Airfoil,
@@ -254,7 +255,8 @@ def test_unnormalised_file(tmp_path):
     a = math.radians(3.0)
     xt = 2.0 * (math.cos(a) * x - math.sin(a) * y) + 0.37
     yt = 2.0 * (math.sin(a) * x + math.cos(a) * y) - 1.25
-    foil = read_coordinates(write_selig(tmp_path / "moved.dat", xt, yt, title=None))
+    with pytest.warns(Note, match=r"at 3\.00 deg to the file's x axis"):  # turned onto the x axis: said (issue 38)
+        foil = read_coordinates(write_selig(tmp_path / "moved.dat", xt, yt, title=None))
     # reference: the file's own (12-decimal) points are x, y up to 5e-13 after the inverse map
     np.testing.assert_allclose(foil.x, x, atol=1e-9)
     np.testing.assert_allclose(foil.y, y, atol=1e-9)
@@ -264,7 +266,8 @@ def test_unnormalised_file(tmp_path):
     x2, y2 = naca_reference("2412", n_side=81)
     xt2 = 2.0 * (math.cos(a) * x2 - math.sin(a) * y2) + 0.37
     yt2 = 2.0 * (math.sin(a) * x2 + math.cos(a) * y2) - 1.25
-    moved = read_coordinates(write_selig(tmp_path / "moved2412.dat", xt2, yt2))
+    with pytest.warns(Note, match=r"at 3\.00 deg"):
+        moved = read_coordinates(write_selig(tmp_path / "moved2412.dat", xt2, yt2))
     plain = read_coordinates(write_selig(tmp_path / "plain2412.dat", x2, y2))
     np.testing.assert_allclose(moved.x, plain.x, atol=1e-9)
     np.testing.assert_allclose(moved.y, plain.y, atol=1e-9)
