@@ -35,19 +35,21 @@ def run(argv):
     return code, out.getvalue(), err.getvalue()
 
 
-def run_child(argv, timeout=60, memory=CHILD_MEMORY, cwd=None, close_stdout=False):
+def run_child(argv, timeout=60, memory=CHILD_MEMORY, cwd=None, close_stdout=False, close_stderr=False):
     """(exit code, stdout, stderr) of ``python -m eigenfoil.explorer ARGV`` in a child with at most ``memory`` bytes
-    of address space; TimeoutExpired after ``timeout`` s (the old code's hangs fail the test that way)."""
+    of address space, started with its stdout or stderr closed if asked; TimeoutExpired after ``timeout`` s (the old
+    code's hangs fail the test that way)."""
     def limit():
         resource.setrlimit(resource.RLIMIT_AS, (memory, memory))
-        if close_stdout:
-            os.close(1)
+        for fd, closed in ((1, close_stdout), (2, close_stderr)):
+            if closed:
+                os.close(fd)
 
     p = subprocess.run([sys.executable, "-m", "eigenfoil.explorer", *map(str, argv)], cwd=cwd or ROOT,
                        env=dict(os.environ, OPENBLAS_NUM_THREADS="1"), stdin=subprocess.DEVNULL,
-                       stdout=None if close_stdout else subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                       timeout=timeout, preexec_fn=limit)
-    return p.returncode, p.stdout or "", p.stderr
+                       stdout=None if close_stdout else subprocess.PIPE,
+                       stderr=None if close_stderr else subprocess.PIPE, text=True, timeout=timeout, preexec_fn=limit)
+    return p.returncode, p.stdout or "", p.stderr or ""
 
 
 def one_line_error(result, code=2) -> str:
@@ -193,11 +195,16 @@ def test_item6_boundary_into_a_read_only_folder(tmp_path):
 
 def test_item6_closed_stdout_is_one_line():
     """Item 6: with stdout closed (``eigenfoil steady ... >&-``) the result was lost in an AttributeError traceback
-    from ``emit`` after the work. Now one line before the work, exit 2."""
+    from ``emit`` after the work. Now one line before the work, exit 2. With stderr closed, the exit codes hold."""
     rc, _, err = run_child(["steady", *TINY, "--mach", "0.5"], close_stdout=True)
     assert rc == 2 and "Traceback" not in err, err
     assert err.splitlines() == ["eigenfoil: error: standard output is closed: nothing could be printed (give the "
                                 "command a stdout, e.g. '> result.txt')"]
+    # stderr closed (2>&-): a refused input still exits 2 (the old code: an AttributeError, exit 1), a good one 0
+    rc, out, _ = run_child(["steady", *TINY, "--mach", "2"], close_stderr=True)
+    assert rc == 2 and out == ""
+    rc, out, _ = run_child(["steady", *TINY, "--mach", "0.5"], close_stderr=True)
+    assert rc == 0 and out.startswith("airfoil   NACA 0012")
 
 
 def test_item6_unwritable_plot_is_refused_before_the_work(tmp_path):

@@ -14,6 +14,7 @@ input or run a command, so ``eigenfoil --version`` and ``eigenfoil COMMAND --hel
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 from contextlib import contextmanager
@@ -81,6 +82,8 @@ def main(argv: Sequence[str] | None = None, stdout: TextIO | None = None, stderr
     """Run the command line; returns the exit code (see the module docstring)."""
     stdout = sys.stdout if stdout is None else stdout
     stderr = sys.stderr if stderr is None else stderr
+    if stderr is None:  # started with stderr closed (2>&-): the messages go nowhere, the exit code still says it
+        stderr = open(os.devnull, "w")
     parser = build_parser()
     try:
         try:
