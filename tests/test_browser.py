@@ -1,19 +1,24 @@
 """The explorer in a real browser: headless Debian Chromium (/usr/bin/chromium, installed by .ci/run) driven by
 Playwright, never a downloaded browser.
 
-* Bad values typed into every numeric box (out of range above and below, not a number, text): the reason is shown in
-  the page, the box snaps back to the value on screen and the case and model on screen are unchanged.
+* Typed values (issue 38, item 2): every numeric control is a text box whose text the server reads as typed. Bad values
+  typed into every box (out of range above and below, not a number, text) and the issue's values (states 1e3, u_bar
+  1e9 and 1e308, Mach with a Unicode minus, 0.8.1, a decimal comma): the page's reason is the server's reading of the
+  text (1000 is outside..., not 13), the box shows the value on screen again and the case and model on screen are
+  unchanged; scientific notation and a Unicode minus are accepted where the value is in range.
 * The page's numbers against the command line's JSON for the same case (the independent reference:
   ``eigenfoil flutter --json`` run as a separate process, the same grid): the default model (the shift tuned as by
   ``--shift auto``, DEFAULT_STATES states, far field layer), after a change of states, of the shift (fixed), of u_bar
   (the branch's eigenvalue against the CLI's ``--locus`` at that u_bar) and of the Mach number. Tolerance: 1e-4
   relative on the speed index and frequency ratio (the readouts print 5 decimals; the computations are the same
   functions, so they agree to rounding).
+* Pictures (issue 38, item 9): no legend, title or axis title of the page's plots covers a plot area, a tick label or
+  another title, and the eigenmode surface lies inside the canvas, which the panel does not cover.
 * Screenshots of the default view and of a transonic case, into a scratch folder (the run leaves the clone as it
   was); ``EIGENFOIL_SCREENSHOTS=docs`` writes them into docs/, where the README shows them.
 
-65 x 25 grid (the CLI's --grid 65x25). Skipped, with the reason, only where /usr/bin/chromium or the playwright package
-is missing.
+The default 129 x 51 grid (the CLI's default), so that docs/explorer.png is the default page. Skipped, with the
+reason, only where /usr/bin/chromium or the playwright package is missing.
 """
 from __future__ import annotations
 
@@ -49,7 +54,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # where the screenshots go: a scratch folder, so that a test run leaves the clone as it was; to refresh the README's
 # pictures, EIGENFOIL_SCREENSHOTS=docs python -m pytest tests/test_browser.py
 SHOTS = Path(os.environ.get("EIGENFOIL_SCREENSHOTS") or Path(tempfile.gettempdir()) / "eigenfoil-screenshots")
-GRID = (65, 25)
+GRID = (129, 51)
 CASE = ["--airfoil", "naca64a010", "--alpha", "1", "--grid", f"{GRID[0]}x{GRID[1]}"]
 RTOL = 1e-4
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -117,18 +122,19 @@ def page(explorer):
 
 
 def number_box(page, label: str):
-    """The number input of the slider labelled ``label`` (viser draws a slider and a number box in one row; its
-    labels may contain <wbr> break hints, hence the string value of the label)."""
+    """The text box of the numeric control labelled ``label`` (explorer.inputs.number_row; labels may contain <wbr>
+    break hints, hence the string value of the label)."""
     return page.locator(f"xpath=//label[normalize-space(.)='{label}']/ancestor::div"
-                        "[contains(@class,'mantine-Flex-root')][1]//input[contains(@class,'NumberInput-input')]")
+                        "[contains(@class,'mantine-Flex-root')][1]//input[contains(@class,'TextInput-input')]")
 
 
 def set_number(page, label: str, value) -> None:
+    """Type ``value`` into the box as a user does (the text replaces the box's), then leave the box (blurred: a Tab
+    would focus the slider under it, whose value label then shows in the screenshots)."""
     box = number_box(page, label)
     box.click()
     box.fill(str(value))
-    box.press("Enter")
-    box.blur()
+    box.evaluate("(e) => e.blur()")
 
 
 def wait_for(cond, timeout=30.0, what="condition"):
@@ -188,35 +194,132 @@ def bad_values(k: int, label: str):
     return kinds if label in EVERY_KIND else (kinds[k % len(kinds)],)
 
 
+#: Issue 38, item 2: typed into the boxes it names, with the words of the server's reason (before, viser's number box
+#: sent 13, 19, 0.5 (computed), 0.81 and 1308 instead)
+ISSUE_VALUES = [("States (Arnoldi)", "1e3", "1000 is outside 6 to 160"),
+                ("Reduced velocity u_bar", "1e9", "1000000000 is outside 0.5 to"),
+                ("Mach number", "\u22120.5", "-0.5 is outside 0.05 to 0.88"),
+                ("Mach number", "0.8.1", "not a number"),
+                ("Reduced velocity u_bar", "1e308", "1e+308 is outside 0.5 to"),
+                ("Mach number", "0,8", "a comma is not read")]
+
+
+WHOLE = ("States (Arnoldi)", "Modes (eigenmode)", "Static corrections")  # the integer controls
+
+
+def typed_cases():
+    """(label, text typed, words of the reason): the issue's values, then BAD's kinds per box."""
+    out = list(ISSUE_VALUES)
+    for k, label in enumerate(BAD):
+        for bad in bad_values(k, label):
+            number = isinstance(bad, (int, float))
+            out.append((label, str(bad), "not a number" if not number else
+                        "is not a whole number" if label in WHOLE and bad != int(bad) else "is outside"))
+    return out
+
+
 def test_bad_values_in_every_box(explorer, page):
+    """Issue 38, item 2 (fails on the code before it, whose number boxes rewrote 1e3 as 13 and so on): each value
+    typed into the real page is refused with the server's reading of the text, the box goes back to the value on
+    screen, and the case and the model on screen are unchanged."""
+    from eigenfoil.explorer.inputs import show_value
+
     ex, pg = explorer, page
     an, view = ex.analysis, ex.view
     assert {bad_values(k, label)[0] for k, label in enumerate(BAD) if label not in EVERY_KIND} >= {"nan", "text"}
-    for k, label in enumerate(BAD):
-        handle = next(c.handle for c in ex.guard.controls.values() if c.handle.label == label)
-        shown = handle.value
-        for bad in bad_values(k, label):
-            n = len(ex.refused)
-            set_number(pg, label, bad)
-            wait_for(lambda: len(ex.refused) > n, 10, f"{label} = {bad!r} refused")
-            # the reason as the page shows it: the note's paragraph that starts with the control's label (a locator
-            # on it, not the whole page's text, which is slow to read with the plots in it)
-            note = pg.locator(f"xpath=//p[strong[starts-with(normalize-space(.), '{label}:')]]").first
-            wait_for(lambda: note.count() and "refused" in note.inner_text(), 10,
-                     f"the reason for {label} = {bad!r} in the page")
-            line = note.inner_text()
-            assert f"kept {shown:g}" in line, line
-            if isinstance(bad, (int, float)):
-                assert "outside" in line
-            else:
-                assert "not a number" in line or "empty box" in line
-            wait_for(lambda: number_box(pg, label).input_value() not in ("", str(bad)) and
-                     float(number_box(pg, label).input_value()) == pytest.approx(shown, abs=handle.step / 2), 10,
-                     f"{label} box snapped back to {shown}")
-            assert handle.value == shown
+    for label, text, reason in typed_cases():
+        c = next(c for c in ex.guard.controls.values() if c.label() == label)
+        shown = c.handle.value
+        n = len(ex.refused)
+        set_number(pg, label, text)
+        wait_for(lambda: len(ex.refused) > n, 10, f"{label} = {text!r} refused")
+        assert ex.refused[-1] == (label, text)
+        # the reason as the page shows it: the note's paragraph that starts with the control's label (a locator on it,
+        # not the whole page's text, which is slow to read with the plots in it)
+        note = pg.locator(f"xpath=//p[strong[starts-with(normalize-space(.), '{label}:')]]").first
+        wait_for(lambda: note.count() and f"{text!r} refused" in note.inner_text(), 10,
+                 f"the reason for {label} = {text!r} in the page")
+        line = note.inner_text()
+        assert reason in line and f"kept {show_value(shown, c.integer)}" in line, line
+        wait_for(lambda: number_box(pg, label).input_value() == show_value(shown, c.integer), 10,
+                 f"{label} box back to {shown}")
+        assert c.handle.value == shown
     assert ex.wait_idle(60)
     assert ex.analysis is an and ex.view is view  # nothing ran: the case and model on screen are unchanged
     assert not ex.errors
+
+
+#: The parts of every plotly figure in the page (or of ``root``) that cover one another: plot areas (the drag
+#: rectangles), legends, the title, the annotations, the axis titles and the tick labels, by their bounding boxes in
+#: the page; a plot area and its own tick labels, and tick labels among themselves, are not compared. Also a part
+#: outside its figure (clipped).
+OVERLAPS_JS = r"""
+(root) => {
+  // boxes of a plotly figure's parts, in page pixels; pairs that overlap
+  const R = (el) => { const b = el.getBoundingClientRect(); return {x0: b.left, y0: b.top, x1: b.right, y1: b.bottom}; };
+  const out = [];
+  for (const gd of (root ? [root] : document.querySelectorAll('.js-plotly-plot'))) {
+    const fig = R(gd.querySelector('.main-svg'));
+    const parts = [];
+    gd.querySelectorAll('.draglayer .nsewdrag').forEach((e, i) => parts.push(['plot area ' + i, R(e), 'area']));
+    gd.querySelectorAll('.legend .bg').forEach((e) => parts.push(['legend', R(e), 'legend']));
+    gd.querySelectorAll('.g-gtitle text').forEach((e) => parts.push(['title', R(e), 'title']));
+    gd.querySelectorAll('.annotation').forEach((e) => parts.push(['annotation ' + e.textContent.slice(0, 30), R(e), 'title']));
+    gd.querySelectorAll('.infolayer text[class$="title"]').forEach((e) => {
+      if (e.getAttribute('class') !== 'gtitle') parts.push([e.getAttribute('class') + ' ' + e.textContent, R(e), 'axis title']); });
+    gd.querySelectorAll('.xtick text, .ytick text, .x2tick text, .y2tick text').forEach((e) =>
+      parts.push(['tick ' + e.textContent, R(e), 'tick']));
+    const hit = (a, b) => Math.min(a.x1, b.x1) - Math.max(a.x0, b.x0) > 0.5 && Math.min(a.y1, b.y1) - Math.max(a.y0, b.y0) > 0.5;
+    for (const [n, b, k] of parts) {
+      if (k === 'tick') continue;
+      if (b.x0 < fig.x0 - 0.5 || b.x1 > fig.x1 + 0.5 || b.y0 < fig.y0 - 0.5 || b.y1 > fig.y1 + 0.5)
+        out.push(`${n} outside the figure`);
+    }
+    for (let i = 0; i < parts.length; i++) for (let j = i + 1; j < parts.length; j++) {
+      const [na, a, ka] = parts[i], [nb, b, kb] = parts[j];
+      if (ka === 'area' && kb === 'area') continue;
+      if (ka === 'tick' && kb === 'tick') continue;
+      if ((ka === 'tick' && kb === 'area') || (ka === 'area' && kb === 'tick')) continue;
+      if (hit(a, b)) out.push(`${na} covers ${nb}`);
+    }
+  }
+  return out;
+}
+"""
+
+
+def test_plots_leave_their_data_uncovered(explorer, page):
+    """Issue 38, item 9 (fails on the code before it, whose response and root-locus legends sat over the plots and
+    their axis titles on the default page): in the page's four plots no legend, title or axis title covers a plot
+    area, a tick label or another title, and none runs out of its figure."""
+    assert explorer.wait_idle(120)
+    page.wait_for_timeout(1000)
+    assert page.locator(".js-plotly-plot").count() == 4
+    assert page.evaluate(OVERLAPS_JS, None) == []
+
+
+def test_eigenmode_surface_in_the_top_view(explorer, page):
+    """Issue 38, item 9 (fails on the code before it, where the surface lay behind the panel, off the top view): the
+    panel is beside the canvas, not over it, and every vertex of the eigenmode surface (and of the Mach field)
+    projects inside the canvas through the browser's camera (position, orientation, field of view and aspect as the
+    client reports them) in the top view."""
+    import viser.transforms as vtf
+
+    ex = explorer
+    page.get_by_role("button", name="Top view").click()
+    page.wait_for_timeout(1500)
+    box = page.evaluate("""() => { const c = document.querySelector('canvas').getBoundingClientRect();
+        const st = Array.from(document.querySelectorAll('p')).find((p) => p.textContent.startsWith('Status:'));
+        const s = st.getBoundingClientRect(); return [c.left, c.right, c.top, c.bottom, s.left, s.right]; }""")
+    assert box[1] <= box[4] + 1, f"the panel (from x = {box[4]:.0f} px) covers the canvas (to {box[1]:.0f} px)"
+    cam = next(iter(ex.server.get_clients().values())).camera
+    R = vtf.SO3(np.asarray(cam.wxyz)).as_matrix()  # camera to world, OpenCV axes: x right, y down, z forward
+    t = np.tan(cam.fov / 2)
+    for name in ("mode", "mach"):
+        p = (np.asarray(ex.meshes[name].vertices, float) - np.asarray(cam.position)) @ R
+        assert (p[:, 2] > 0).all()
+        ndc = np.abs(np.stack([p[:, 0] / (p[:, 2] * t * cam.aspect), p[:, 1] / (p[:, 2] * t)], axis=1))
+        assert ndc.max() < 1.0, f"the {name} surface reaches {ndc.max():.2f} of the canvas's half-width"
 
 
 def test_page_numbers_match_the_command_line(explorer, page, references):
@@ -252,8 +355,8 @@ def test_page_numbers_match_the_command_line(explorer, page, references):
     assert float(m.group(1)) == pytest.approx(z.real, abs=2e-5) and float(m.group(1)) < 0
     assert float(m.group(2)) == pytest.approx(z.imag, abs=2e-5)
 
-    # states: 40, the shift still tuned
-    set_number(pg, "States (Arnoldi)", 40)
+    # states: 40 typed in scientific notation, the shift still tuned
+    set_number(pg, "States (Arnoldi)", "4e1")
     wait_for(lambda: "Arnoldi-Ritz, **40** states" in ex.readout_md.content or
              "Arnoldi-Ritz, 40 states" in panel_text(pg), 120, "40 states in the page")
     assert ex.wait_idle(180)
@@ -264,8 +367,11 @@ def test_page_numbers_match_the_command_line(explorer, page, references):
     # a fixed shift, typed into the shift boxes
     # (near the flutter frequency: far from it a 40-state model is poor, and at M 0.8 its root locus then has two
     # branches so close that a change of 1e-13 in the operators swaps them: 0.61 or 0.57 at the shift 0.3 + 0.8j)
+    set_number(pg, "Shift Re", "\u22120.2")  # a Unicode minus is a minus
+    wait_for(lambda: ex.shift_re_in.value == -0.2 and number_box(pg, "Shift Re").input_value() == "-0.2", 10,
+             "Shift Re = -0.2 from the typed \u22120.2")
     set_number(pg, "Shift Re", 0.2)
-    set_number(pg, "Shift Im", 0.5)
+    set_number(pg, "Shift Im", "5E-1")
     assert ex.wait_idle(180)
     wait_for(lambda: ex.view.model.shift == pytest.approx(0.2 + 0.5j) and ex.readouts.get("locus_ready"), 60,
              "model at the fixed shift")
@@ -321,5 +427,6 @@ def test_second_tab_shows_the_same_state(explorer, page):
         pg2.goto(explorer.url)
         wait_for(lambda: f"Arnoldi-Ritz, {explorer.view.n_states} states" in panel_text(pg2), what="second tab")
         assert float(number_box(pg2, "Mach number").input_value()) == explorer.analysis.spec.mach
+        assert not pg2.locator(".mantine-NumberInput-input").first.is_visible()  # viser's own boxes are hidden
     finally:
         pg2.close()
