@@ -36,7 +36,7 @@ from .common import (
     one_line,
     parse_omega,
 )
-from .guards import check_stdout
+from .guards import check_stdout, flush_notes, note
 
 __all__ = ["main", "build_parser", "parse_omega"]
 
@@ -59,16 +59,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 @contextmanager
-def notes_to(stderr):
-    """core.conventions.Note warnings raised while a command runs, printed at once as one ``eigenfoil: note: ...``
-    line each on stderr (other warnings as Python shows them)."""
+def notes_kept():
+    """core.conventions.Note warnings raised while a command runs are kept (guards.note), to be printed as one
+    ``eigenfoil: note: ...`` line each when the command succeeds (main); other warnings as Python shows them."""
     shown = warnings.showwarning
 
     def show(message, category, filename, lineno, file=None, line=None):
         if issubclass(category, Note):
-            if stderr is not None:
-                stderr.write(f"{PROG}: note: {one_line(message)}\n")
-                stderr.flush()
+            note(str(message))
         else:
             shown(message, category, filename, lineno, file, line)
 
@@ -91,8 +89,13 @@ def main(argv: Sequence[str] | None = None, stdout: TextIO | None = None, stderr
         except SystemExit as exc:  # --help / --version
             return exc.code if isinstance(exc.code, int) else EXIT_OK
         check_stdout(stdout)
-        with notes_to(stderr):
-            return args.func(args, stdout, stderr)
+        code = None
+        try:
+            with notes_kept():
+                code = args.func(args, stdout, stderr)
+            return code
+        finally:  # the notes of a successful run at its end; a failed run prints its one error line only
+            flush_notes(stderr if code == EXIT_OK else None)
     except InputError as exc:
         if stderr is not None:
             stderr.write(f"{PROG}: error: {one_line(exc)}\n")

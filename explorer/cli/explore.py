@@ -20,7 +20,7 @@ from typing import TextIO
 from eigenfoil.core.conventions import DEFAULT_STATES, FAR_FIELDS, MIN_STATES, ROM_ALIASES, ROM_METHODS
 
 from .common import InputError, add_far_field_argument, add_shock_model_argument, airfoil, one_line, states_option
-from .guards import check_host
+from .guards import check_host, flush_notes
 
 MAX_EXPLORER_STATES = 160  # the top of the explorer's states slider (explorer/analysis.py PREFETCH_STATES)
 
@@ -139,6 +139,7 @@ def cmd_explore(args: argparse.Namespace, stdout: TextIO, stderr: TextIO) -> int
     try:
         stdout.write(f"eigenfoil explorer: {ex.url}  ({case.describe()}; Ctrl-C to stop)\n")
         stdout.flush()
+        flush_notes(stderr)  # (it serves until stopped: its notes now, not at the end)
         while not done.wait(0.5):
             pass
     except KeyboardInterrupt:

@@ -62,6 +62,26 @@ def check_output_file(value: str, option: str, max_existing: int | None = None) 
     return path
 
 
+_NOTES: list[str] = []  # the notes of the command running, printed when it succeeds (flush_notes)
+
+
+def note(text: str) -> None:
+    """Keep one ``eigenfoil: note: TEXT`` line for the end of a successful run (the same text once): a failed run
+    prints its one error line only."""
+    text = one_line(text)
+    if text not in _NOTES:
+        _NOTES.append(text)
+
+
+def flush_notes(stderr: TextIO | None) -> None:
+    """Print the kept notes on stderr (nothing if it is None) and forget them."""
+    if stderr is not None:
+        for text in _NOTES:
+            stderr.write(f"{PROG}: note: {text}\n")
+        stderr.flush()
+    _NOTES.clear()
+
+
 def far_field_for(args: argparse.Namespace, stderr: TextIO, eigen_search: bool, keep_layer: str = "") -> str:
     """The far field of a command: ``--far-field`` if given, else the one default of every command (FAR_FIELDS[0],
     the layer). ``eigen_search``: the command computes every eigenmode of a region of the complex plane, which
@@ -74,9 +94,9 @@ def far_field_for(args: argparse.Namespace, stderr: TextIO, eigen_search: bool, 
         args.far_field = given or FAR_FIELDS[0]
     elif given is None:
         args.far_field = EIGEN_FAR_FIELD
-        stderr.write(f"{PROG}: note: far field {EIGEN_FAR_FIELD}, not the default {FAR_FIELDS[0]}: the eigenmodes of a "
-                     f"region cannot be found among the absorbing layer's own modes (--far-field {EIGEN_FAR_FIELD} "
-                     f"says so{'; ' + keep_layer if keep_layer else ''})\n")
+        note(f"far field {EIGEN_FAR_FIELD}, not the default {FAR_FIELDS[0]}: the eigenmodes of a region cannot be "
+             f"found among the absorbing layer's own modes (--far-field {EIGEN_FAR_FIELD} says so"
+             f"{'; ' + keep_layer if keep_layer else ''})")
     else:
         args.far_field = given
         if given == "layer":
