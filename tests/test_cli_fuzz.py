@@ -288,8 +288,9 @@ def problems(o: dict) -> list[str]:
         found.append(f"a stderr line that is not 'eigenfoil: ...': {err[:300]!r}")
     if o["code"] in (2, 3) and not (lines and lines[-1].startswith("eigenfoil: error: ")):
         found.append(f"exit {o['code']} without a last 'eigenfoil: error:' line: {err[:300]!r}")
-    if o["code"] in (2, 3) and sum(line.startswith("eigenfoil: error: ") for line in lines) != 1:
-        found.append("more than one error line")
+    others = [line for line in lines if not line.startswith(("eigenfoil: warning: ", "M = "))]
+    if o["code"] in (2, 3) and len(others) != 1:  # (notes only after a success; warnings come before the work)
+        found.append(f"not one error line: {err[:300]!r}")
     junk = [f for f in o["files"] if f.endswith((".part", ".lock", ".probe")) or ".probe" in f]
     if junk:
         found.append(f"temporary files left: {junk}")
