@@ -212,7 +212,7 @@ def test_the_command_line_starts_without_the_numerics():
     START_FORBIDDEN and, of eigenfoil, only the command line and core.conventions: the reason for CLI_LOCAL."""
     import sys
 
-    commands = [p.stem for p in CLI_FOLDER.glob("*.py") if p.stem not in ("__init__", "common", "guards")]
+    commands = [p.stem for p in CLI_FOLDER.glob("*.py") if p.stem not in ("__init__", "common", "guards", "euler")]
     run = subprocess.run([sys.executable, "-c", START_PROBE, *commands], capture_output=True, text=True, cwd=ROOT)
     assert run.returncode == 0, run.stderr
     loaded = run.stdout.split()

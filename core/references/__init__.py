@@ -6,6 +6,8 @@
 * :mod:`.flat_plate`   -- the compressible flat plate (Possio's integral equation, Glauert-series collocation).
 * :mod:`.flat_plate_flutter` -- typical-section V-g flutter (Isogai case A) with those aerodynamics.
 * :mod:`.euler`        -- a steady 2-D Euler finite-volume solver (JST) on the same O-grid, for the shock models.
+* :mod:`.euler_unsteady` -- that solver's residual on the rigidly moving grid, time-linearised (complex steps, one
+                          sparse LU per frequency) and time-marched (dual time stepping), with V-g flutter.
 """
 from .classical import (
     COEFFICIENTS,

@@ -34,8 +34,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.interpolate import CubicSpline
 
 from ..sparse_lu import factorise
+from ..typical_section import qhat_from_coefficients, vg_flutter_refined
 from .euler import Euler, Mesh
 
 __all__ = ["RigidMotion", "SteadyEuler", "steady_euler", "LinearisedEuler", "EulerResponse", "MarchResult",
@@ -365,7 +367,6 @@ class LinearisedEuler:
     def qhat(self, section, omega_bar) -> np.ndarray:
         """Qhat (F, 2, 2) of the typical section (core.typical_section.qhat_from_coefficients) at ``omega_bar``;
         the pitch axis must be the section's elastic axis."""
-        from ..typical_section import qhat_from_coefficients
         if abs(section.elastic_axis - self.axis) > 1e-12:
             raise ValueError(f"linearise about the elastic axis x = {section.elastic_axis} for V-g, "
                              f"not {self.axis}")
@@ -383,10 +384,6 @@ def vg_flutter(lin: LinearisedEuler, section, omega_bar=None, progress=None):
     tracked on 200 frequencies of a cubic spline of Qhat in log omega between them, and the g = 0 crossing then
     refined with direct solves (Brent's method to VG_RTOL, core.typical_section.vg_flutter_refined on a bracket of
     +-3 % about the spline's crossing). Returns a core.typical_section.VgResult (its branches from the spline)."""
-    from scipy.interpolate import CubicSpline
-
-    from ..typical_section import vg_flutter_refined
-
     w = np.geomspace(*VG_SAMPLES) if omega_bar is None else np.unique(np.asarray(omega_bar, float))
     q = []
     for k, wk in enumerate(w):
