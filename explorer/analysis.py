@@ -44,6 +44,7 @@ from eigenfoil.core.unsteady import frequency_response, linearise
 
 METHODS = {m: ROM_NAMES[m] for m in ("arnoldi", "eigen")}  # the model choices of the page, in its order
 OMEGA_MAX = 2.0  # frequency range of the response plots (the paper's ROMs are built for 0 <= omega_bar <= 2)
+NEAR_FLUTTER = 0.1  # omega_bar: the direct solves within this of the flutter frequency are "near flutter"
 N_DIRECT = 21  # direct solves for the reference response (one sparse LU each)
 N_MODEL = 161  # frequencies at which the model is drawn
 VG_RANGE = (0.02, 3.0)  # omega_bar range of the V-g sweep

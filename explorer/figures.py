@@ -8,7 +8,7 @@ import math
 import numpy as np
 from eigenfoil.core.conventions import MOTIONS
 
-from .analysis import OMEGA_MAX, Analysis, ModelView
+from .analysis import NEAR_FLUTTER, OMEGA_MAX, Analysis, ModelView
 
 OUTPUTS = ("c_l", "c_m")  # the labels of core.conventions.OUTPUTS on the page
 
@@ -95,7 +95,9 @@ def eigenvalue_figure(view: ModelView) -> Figure:
 
 
 def response_figure(an: Analysis, view: ModelView, motion: str = "pitch") -> Figure:
-    """c_l and c_m of one motion: the model against the direct solves, and the model's error (right axis)."""
+    """c_l and c_m of one motion: the model against the direct solves, and the model's error (right axis); the
+    flutter frequency (dotted, of the root locus, else of V-g) in the band of omega_bar where the readouts take the
+    error near flutter (yellow, NEAR_FLUTTER either side)."""
     k = MOTIONS.index(motion)
     data = []
     colours = {"Re c_l": "#1f77b4", "Im c_l": "#aec7e8", "Re c_m": "#2ca02c", "Im c_m": "#98df8a"}
@@ -120,12 +122,21 @@ def response_figure(an: Analysis, view: ModelView, motion: str = "pitch") -> Fig
     err = err[np.isfinite(err)]
     lo, hi = (math.floor(math.log10(max(err.min(), 1e-16))), math.ceil(math.log10(max(err.max(), 1e-16)))) \
         if err.size else (-6, 0)
-    lay = _layout(f"Response to {motion} about x/c = {an.axis:g} (elastic axis)<br>model (lines), {dots}",
+    lay = _layout(f"Response to {motion} about x/c = {an.axis:g} (elastic axis)<br>model (lines), {dots}; "
+                  "flutter: dotted",
                   "omega_bar = omega c / V", "coefficient per unit motion", data,
                   yaxis2={"type": "log", "overlaying": "y", "side": "right", "showgrid": False,
                           "dtick": max(1, math.ceil((hi - lo) / 5)), "exponentformat": "power",
                           "tickfont": {"size": 9}, "automargin": True,
                           "title": {"text": "relative error", "standoff": 4}})
+    fl = view.flutter()
+    wf = fl["omega_bar"] if math.isfinite(fl["omega_bar"]) else fl["vg_omega_bar"]
+    if math.isfinite(wf) and 0 <= wf <= OMEGA_MAX:  # where the readout's "near flutter" error is taken
+        lay["shapes"] = [{"type": "rect", "xref": "x", "yref": "paper", "x0": max(wf - NEAR_FLUTTER, 0.0),
+                          "x1": min(wf + NEAR_FLUTTER, OMEGA_MAX), "y0": 0, "y1": 1, "layer": "below",
+                          "fillcolor": "rgba(255, 200, 0, 0.18)", "line": {"width": 0}},
+                         {"type": "line", "xref": "x", "yref": "paper", "x0": wf, "x1": wf, "y0": 0, "y1": 1,
+                          "layer": "below", "line": {"color": "#b58900", "width": 1, "dash": "dot"}}]
     return Figure(data=data, layout=lay)
 
 

@@ -6,11 +6,9 @@ import math
 
 import numpy as np
 
-from .analysis import METHODS, OMEGA_MAX, Analysis, ModelView
+from .analysis import METHODS, NEAR_FLUTTER, OMEGA_MAX, Analysis, ModelView
 
 __all__ = ["readouts", "model_errors", "NEAR_FLUTTER"]
-
-NEAR_FLUTTER = 0.1  # omega_bar: the direct solves within this of the flutter frequency are "near flutter"
 
 
 def model_errors(an: Analysis, view: ModelView, omega_f: float) -> dict:
