@@ -6,6 +6,10 @@ reference (core.references.euler_unsteady), NACA 64A010 with its sharp trailing 
     OMP_NUM_THREADS=1 python3 benchmarks/euler_dip.py grids      [--mach 0.85] [--alpha 1] [--grids 129x51,257x101]
     OMP_NUM_THREADS=1 python3 benchmarks/euler_dip.py cost       [--mach 0.8] [--alpha 1]
 
+The full potential solves on --grid (R 10, its default far field); the Euler reference on its own grid with the
+same nodes around and wall spacing and its outward spacing continued to --euler-radius (default 60) chords, since
+its characteristic far field reflects (docs/validation.md).
+
 response: c_l and c_m for pitch about c/4 and for plunge at --omega (omega_bar), every method; printed per case and
 model, the largest |y - y_euler| over the band relative to the band's largest |y_euler| (per motion and output)
 and the largest phase difference (degrees, where |y_euler| is at least a tenth of its largest).
@@ -73,6 +77,13 @@ def _grid(spec: str):
     return make_ogrid(load_airfoil(AIRFOIL), ni, nj)
 
 
+def _euler_grid(g, radius: float):
+    """The Euler reference's grid for the full potential's grid ``g``: its nodes around and wall spacing, to
+    ``radius`` chords (core.references.euler_unsteady.reference_shape)."""
+    nj, h0 = eu.reference_shape(g.shape[1], g.radius, radius)
+    return make_ogrid(load_airfoil(AIRFOIL), g.shape[0], nj, radius, wall_spacing=h0)
+
+
 def potential_response(g, mach, alpha, model, omega, axis=0.25):
     """{motion: (cl, cm)} of the full potential with shock model ``model`` (None if its steady flow fails)."""
     try:
@@ -84,7 +95,7 @@ def potential_response(g, mach, alpha, model, omega, axis=0.25):
 
 
 def euler_response(g, mach, alpha, omega, axis=0.25):
-    """{motion: (cl, cm)} of the linearised Euler reference and its steady c_l."""
+    """{motion: (cl, cm)} of the linearised Euler reference on the grid ``g`` and its steady c_l."""
     flow = eu.steady_euler(g.x, g.y, mach, alpha)
     r = eu.LinearisedEuler(flow, axis).response(omega)
     return {m: (r[m].cl, r[m].cm) for m in ("plunge", "pitch")}, f"c_l {flow.cl:.4f} (residual {flow.residual:.1e})"
@@ -110,6 +121,8 @@ def table_response(args) -> None:
     omega = np.array([float(v) for v in args.omega.split(",")])
     data["omega"] = omega.tolist()
     g = _grid(args.grid)
+    ge = _euler_grid(g, args.euler_radius)
+    data["euler_grid"] = [*ge.shape, ge.radius]
     for alpha in args.alpha:
         for mach in args.mach:
             key = f"M{mach:g} a{alpha:g} {args.grid}"
@@ -119,7 +132,7 @@ def table_response(args) -> None:
                     continue
                 t0 = time.perf_counter()
                 if method == "euler":
-                    y, note = euler_response(g, mach, alpha, omega)
+                    y, note = euler_response(ge, mach, alpha, omega)
                 else:
                     y, note = potential_response(g, mach, alpha, method, omega)
                 case[method] = {"note": note, "seconds": time.perf_counter() - t0,
@@ -173,6 +186,8 @@ def table_boundary(args, grids=None) -> None:
     data = _store(path, "python3 benchmarks/euler_dip.py " + " ".join(sys.argv[1:]))
     for spec in grids or [args.grid]:
         g = _grid(spec)
+        ge = _euler_grid(g, args.euler_radius)
+        data.setdefault("euler_grids", {})[spec] = [*ge.shape, ge.radius]
         for alpha in args.alpha:
             for mach in args.mach:
                 key = f"M{mach:g} a{alpha:g} {spec}"
@@ -180,7 +195,7 @@ def table_boundary(args, grids=None) -> None:
                 for method in args.methods:
                     if method in case:
                         continue
-                    si, fr, sec = flutter_point(g, mach, alpha, method)
+                    si, fr, sec = flutter_point(ge if method == "euler" else g, mach, alpha, method)
                     case[method] = {"speed_index": si, "frequency_ratio": fr, "seconds": sec}
                     print(f"  {key} {method}: speed index {si}, omega/omega_alpha {fr} ({sec:.0f} s)", flush=True)
                     _save(path, data)
@@ -215,8 +230,9 @@ def table_cost(args) -> None:
     t0 = time.perf_counter()
     frequency_response(ops, omega)
     fp = (time.perf_counter() - t0) / omega.size
+    ge = _euler_grid(g, args.euler_radius)
     t0 = time.perf_counter()
-    ef = eu.steady_euler(g.x, g.y, mach, alpha)
+    ef = eu.steady_euler(ge.x, ge.y, mach, alpha)
     t_steady = time.perf_counter() - t0
     t0 = time.perf_counter()
     lin = eu.LinearisedEuler(ef, 0.25)
@@ -225,7 +241,7 @@ def table_cost(args) -> None:
     lin.response(omega)
     e = (time.perf_counter() - t0) / omega.size
     t0 = time.perf_counter()
-    flutter_point(g, mach, alpha, "euler")
+    flutter_point(ge, mach, alpha, "euler")
     t_vg = time.perf_counter() - t0
     print(f"NACA 64A010 M {mach:g} alpha {alpha:g} {args.grid}, both motions per frequency:")
     print(f"  full potential ({flow.flow.shock_model}, {ops.far_field}) {fp:.3f} s per frequency ({ops.size} unknowns)")
@@ -244,6 +260,8 @@ def main() -> None:
     ap.add_argument("--grids", default="129x51,257x101")
     ap.add_argument("--omega", default="0.05,0.1,0.2,0.4,0.7,1.0")
     ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--euler-radius", type=float, default=eu.REFERENCE_RADIUS,
+                    help="outer radius of the Euler reference's grid (chords; default REFERENCE_RADIUS)")
     ap.add_argument("--out", default=None, help="results file (default benchmarks/results/euler_TABLE.json)")
     ap.add_argument("--show", action="store_true", help="print the table of the results file, compute nothing")
     args = ap.parse_args()

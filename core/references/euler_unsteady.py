@@ -41,7 +41,8 @@ from ..typical_section import qhat_from_coefficients, vg_flutter_refined
 from .euler import Euler, Mesh
 
 __all__ = ["RigidMotion", "SteadyEuler", "steady_euler", "LinearisedEuler", "EulerResponse", "MarchResult",
-           "march", "bdf2_symbol", "first_harmonic", "vg_flutter", "wake_delay"]
+           "march", "bdf2_symbol", "first_harmonic", "vg_flutter", "wake_delay", "REFERENCE_RADIUS",
+           "reference_shape"]
 
 MOTIONS = ("plunge", "pitch")
 STEP = 1e-30  # complex step
@@ -95,6 +96,39 @@ def loads(solver: Euler, W: np.ndarray, axis_point) -> tuple:
     cl = (-fx * sa + fy * ca) / solver.qinf
     cm = -((m.wx - axis_point[0]) * fy - (m.wy - axis_point[1]) * fx) / solver.qinf
     return cl, cm, pw
+
+
+# ----------------------------------------------------------------------------------------------------------------------
+# the reference's grid
+# ----------------------------------------------------------------------------------------------------------------------
+
+#: The outer radius (chords) of the reference's grid. The characteristic far field reflects part of every wave
+#: that reaches it, and on the project's 10 chords the reflections were of the unsteady loads' order: NACA 64A010,
+#: M 0.5, Isogai case A, speed index 2.118 at 10 chords, 1.993 at 30 and 1.958 at 60 (the full potential 1.948;
+#: docs/validation.md). Its Runge-Kutta iteration needs 129 nodes around at least to converge on such a grid.
+REFERENCE_RADIUS = 60.0
+
+
+def outward_ratio(nj: int, radius: float, wall_spacing: float) -> float:
+    """The ratio q of geometric spacings h0 q^k, k < nj - 1, that reach ``radius`` (chords) from the wall."""
+    lo, hi = 1.0 + 1e-9, 2.0
+    for _ in range(100):
+        q = 0.5 * (lo + hi)
+        if wall_spacing * (q ** (nj - 1) - 1) / (q - 1) > radius:
+            hi = q
+        else:
+            lo = q
+    return 0.5 * (lo + hi)
+
+
+def reference_shape(nj: int, radius: float = 10.0, reference_radius: float = REFERENCE_RADIUS) -> tuple[int, float]:
+    """(node lines outward, wall spacing) of the reference's grid for a case on an O-grid of ``nj`` lines to
+    ``radius``: the same wall spacing (core.grid's default 0.25 / (nj - 1)) and outward spacing ratio, continued to
+    ``reference_radius``."""
+    h0 = 0.25 / (nj - 1)
+    q = outward_ratio(nj, radius, h0)
+    n = int(np.ceil(np.log(1 + reference_radius * (q - 1) / h0) / np.log(q))) + 1
+    return max(n, nj), h0
 
 
 # ----------------------------------------------------------------------------------------------------------------------
