@@ -641,6 +641,25 @@ def structure_json(s) -> dict:
             "elastic_axis": s.elastic_axis}
 
 
+def vg_json(vg, omega, with_branches: bool) -> dict:
+    """The V-g keys of a flutter result (``flutter --method vg``, either equations): the flutter point of the
+    core.typical_section.VgResult ``vg`` (None values and the message of 'no flutter' when it has none), the
+    sampled frequencies ``omega`` and, with ``with_branches``, the tracked branches."""
+    found = vg.found
+    out = {"flutter": found,
+           "message": (f"flutter at u_bar = {vg.reduced_velocity:.5g} (speed index {vg.speed_index:.5g}), "
+                       f"omega/omega_alpha = {vg.frequency_ratio:.4g}, omega_bar = {vg.omega_bar:.4g}") if found else
+           f"no flutter (g = 0 crossing) for omega_bar in [{min(omega):g}, {max(omega):g}]",
+           "reduced_velocity": vg.reduced_velocity if found else None,
+           "speed_index": vg.speed_index if found else None,
+           "frequency_ratio": vg.frequency_ratio if found else None,
+           "omega_bar": vg.omega_bar if found else None, "omega": omega}
+    if with_branches:
+        out["vg_branches"] = {"omega_bar": vg.branch_omega_bar, "u_bar": vg.branch_u_bar, "g": vg.branch_g,
+                              "frequency_ratio": vg.branch_frequency_ratio}
+    return out
+
+
 @contextmanager
 def sigterm_as_interrupt():
     """SIGTERM raises KeyboardInterrupt (in the main thread), so that a terminated run still stops its viewer and

@@ -12,7 +12,7 @@ import time
 
 from eigenfoil.core.conventions import EQUATIONS, FAR_FIELDS, SHOCK_MODELS
 
-from .common import InputError, NoConvergence, structure_json
+from .common import InputError, NoConvergence, structure_json, vg_json
 
 EULER_FAR_FIELD = "characteristic"
 #: The Euler reference's steady solve: Runge-Kutta/JST to this many orders, then Newton's method to this residual.
@@ -122,21 +122,9 @@ def flutter_result(case, section, omega, with_branches: bool, progress) -> dict:
         progress.show(f"Euler V-g: direct response at {w.size} frequencies, then the g = 0 crossing refined")
     vg = vg_flutter(lin, section, w, progress.frequencies(w) if progress else None)
     t3 = time.perf_counter()
-    found = vg.found
     keys = _case_keys(case, grid, flow, lin)
-    out = {"method": "vg", "states": None, "shift": None,
-           **{k: keys[k] for k in ("airfoil", "mach", "alpha", "grid", "radius", "far_field", "shock_model",
-                                   "equations")},
-           "structure": structure_json(section), "steady_cl": flow.cl, "flutter": found,
-           "message": (f"flutter at u_bar = {vg.reduced_velocity:.5g} (speed index {vg.speed_index:.5g}), "
-                       f"omega/omega_alpha = {vg.frequency_ratio:.4g}, omega_bar = {vg.omega_bar:.4g}") if found else
-           f"no flutter (g = 0 crossing) for omega_bar in [{w.min():g}, {w.max():g}]",
-           "reduced_velocity": vg.reduced_velocity if found else None,
-           "speed_index": vg.speed_index if found else None,
-           "frequency_ratio": vg.frequency_ratio if found else None,
-           "omega_bar": vg.omega_bar if found else None, "omega": w,
-           "timings": {"steady": t1 - t0, "linearise": t2 - t1, "vg": t3 - t2, "total": t3 - t0}}
-    if with_branches:
-        out["vg_branches"] = {"omega_bar": vg.branch_omega_bar, "u_bar": vg.branch_u_bar, "g": vg.branch_g,
-                              "frequency_ratio": vg.branch_frequency_ratio}
-    return out
+    return {"method": "vg", "states": None, "shift": None,
+            **{k: keys[k] for k in ("airfoil", "mach", "alpha", "grid", "radius", "far_field", "shock_model",
+                                    "equations")},
+            "structure": structure_json(section), "steady_cl": flow.cl, **vg_json(vg, w, with_branches),
+            "timings": {"steady": t1 - t0, "linearise": t2 - t1, "vg": t3 - t2, "total": t3 - t0}}

@@ -36,6 +36,7 @@ from .common import (
     solve,
     structure_json,
     typical_section,
+    vg_json,
     write_plot_file,
 )
 from .euler import add_equations_argument, check_euler_options, flutter_result
@@ -201,22 +202,9 @@ def _flutter_vg(case, section, omega, with_locus, progress):
         progress.show(f"V-g: direct response at {omega.size} frequencies and the refinement of the g = 0 crossing")
     vg = vg_from_direct(ops, section, omega)
     t3 = time.perf_counter()
-    found = vg.found
-    out = {"method": "vg", "states": None, "shift": None, **_case_json(case, flow, section),
-           "flutter": found,
-           "message": (f"flutter at u_bar = {vg.reduced_velocity:.5g} (speed index {vg.speed_index:.5g}), "
-                       f"omega/omega_alpha = {vg.frequency_ratio:.4g}, omega_bar = {vg.omega_bar:.4g}") if found else
-           f"no flutter (g = 0 crossing) for omega_bar in [{omega.min():g}, {omega.max():g}]",
-           "reduced_velocity": vg.reduced_velocity if found else None,
-           "speed_index": vg.speed_index if found else None,
-           "frequency_ratio": vg.frequency_ratio if found else None,
-           "omega_bar": vg.omega_bar if found else None,
-           "omega": omega,
-           "timings": {"steady": t1 - t0, "linearise": t2 - t1, "vg": t3 - t2, "total": t3 - t0}}
-    if with_locus:
-        out["vg_branches"] = {"omega_bar": vg.branch_omega_bar, "u_bar": vg.branch_u_bar, "g": vg.branch_g,
-                              "frequency_ratio": vg.branch_frequency_ratio}
-    return out
+    return {"method": "vg", "states": None, "shift": None, **_case_json(case, flow, section),
+            **vg_json(vg, omega, with_locus),
+            "timings": {"steady": t1 - t0, "linearise": t2 - t1, "vg": t3 - t2, "total": t3 - t0}}
 
 
 def format_flutter(r: dict) -> str:
