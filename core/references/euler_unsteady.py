@@ -207,6 +207,7 @@ def wake_delay(flow: SteadyEuler) -> float:
     x_out = float(np.max(m.fx.real))
     return (x_out - 1.0) / flow.solver.mach
 
+
 def _colour_period(n: int) -> int:
     """The smallest period >= 2 STENCIL + 1 that divides n (the periodic i direction), or 0 if none up to 2 x."""
     for m in range(2 * STENCIL + 1, 4 * STENCIL + 2):
@@ -231,10 +232,10 @@ def colours(NI: int, NJ: int) -> np.ndarray:
 class _Jacobians:
     """The complex-step derivatives of the residual and the loads about (W, the solver's mesh at rest)."""
 
-    def __init__(self, solver: Euler, W: np.ndarray, axis: float, x=None, y=None):
+    def __init__(self, solver: Euler, W: np.ndarray, axis: float):
         self.solver, self.W, self.axis = solver, W, axis
         m = solver.m
-        NI, NJ = m.NI, m.NJ
+        NI = m.NI
         self.shape = W.shape
         self.n = W.size
         self.area = np.tile(m.area.ravel(), 4)
