@@ -245,8 +245,8 @@ def table_cost(args) -> None:
     t_vg = time.perf_counter() - t0
     print(f"NACA 64A010 M {mach:g} alpha {alpha:g} {args.grid}, both motions per frequency:")
     print(f"  full potential ({flow.flow.shock_model}, {ops.far_field}) {fp:.3f} s per frequency ({ops.size} unknowns)")
-    print(f"  linearised Euler {e:.3f} s per frequency ({lin.n} unknowns): {e / fp:.1f} x; steady Euler {t_steady:.1f} s,"
-          f" its linearisation {t_lin:.1f} s")
+    print(f"  linearised Euler {e:.3f} s per frequency ({lin.n} unknowns): {e / fp:.1f} x; steady Euler "
+          f"{t_steady:.1f} s, its linearisation {t_lin:.1f} s")
     print(f"  one Euler V-g flutter point (steady, linearisation, {eu.VG_SAMPLES[2]} samples and the refinement): "
           f"{t_vg:.0f} s")
 
