@@ -49,7 +49,7 @@ def test_euler_flutter_at_m05_is_the_full_potentials():
     reference solves on its own grid (129 around, the same wall spacing, to REFERENCE_RADIUS chords) and its speed
     index is the full potential's V-g (layer, 129x51) within 2 % (measured +0.5 %), its frequency ratio within 3 %;
     the JSON names the equations, the far field and the reference's grid."""
-    p = run("flutter", *CASE, "--method", "vg", "--equations", "euler", "--json", timeout=900)
+    p = run("flutter", *CASE, "--method", "vg", "--equations", "euler", "--omega", "0.1:0.6:8", "--json", timeout=900)
     assert p.returncode == 0, p.stderr
     r = json.loads(p.stdout)
     nj, _ = eu.reference_shape(51)
