@@ -492,7 +492,7 @@ class MarchResult:
 
 
 def march(flow: SteadyEuler, motion: str, omega_bar: float, amplitude: float, axis: float = 0.25, *,
-          steps_per_period: int = 48, periods: int = 3, inner_drop: float = 3.0, max_inner: int = 400,
+          steps_per_period: int = 48, periods: int = 6, inner_drop: float = 3.0, max_inner: int = 400,
           progress=None) -> MarchResult:
     """Forced harmonic motion from the steady flow, h = amplitude sin(omega t) (plunge, h/c) or
     alpha = amplitude sin(omega t) (pitch, radians about ``axis``), by dual time stepping on the rigidly moving grid
