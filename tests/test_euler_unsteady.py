@@ -78,8 +78,8 @@ def test_coloured_jacobian_is_the_derivative_of_the_residual(flow, linear):
 
 
 def test_newton_converges_the_steady_solution(grid, flow):
-    """The Newton steps with the exact Jacobian take the Runge-Kutta solution (5 orders) to a residual of 1e-11,
-    and its c_l is the steady solver's to the accuracy of that solver's 6 orders (alpha 0: c_l 0 by symmetry)."""
+    """The Newton steps with the exact Jacobian take the Runge-Kutta solution (5 orders) to a largest residual of
+    1e-11 per unit area in at most four steps, and keep the symmetric flow symmetric (alpha 0: c_l 0)."""
     assert flow.residual < 1e-11
     assert flow.newton_steps <= 4
     assert abs(flow.cl) < 1e-10
