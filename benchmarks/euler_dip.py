@@ -18,7 +18,7 @@ omega/omega_alpha) at each Mach number; grids: one such point on each grid (is t
 the linearised Euler response per frequency beside the full potential's (the default model, layer) and one Euler
 V-g flutter point, in one run.
 
-Every case is kept in a JSON file of benchmarks/results (--out, one per table), with the command that made it;
+Every case is kept in a JSON file of benchmarks/results (--out, one per table), with the commands that made it;
 a rerun skips the cases already there, so a long table can be built in pieces.
 """
 from __future__ import annotations
@@ -51,8 +51,12 @@ METHODS = (*SHOCK_MODELS, "euler")
 
 
 def _store(path: Path, command: str) -> dict:
+    """The results file's data (a new one if there is none), with ``command`` added to the commands that made it."""
     data = json.loads(path.read_text()) if path.exists() else {}
-    data["command"] = command
+    commands = data.setdefault("commands", [])
+    for c in (data.pop("command", None), command):
+        if c and c not in commands:
+            commands.append(c)
     data.setdefault("cases", {})
     return data
 
