@@ -164,30 +164,29 @@ def steady_euler(x, y, mach: float, alpha_deg: float, *, drop: float = 5.0, iter
     t0 = time.perf_counter()
     solver = Euler(Mesh(x, y), mach, alpha_deg, **scheme)
     info = solver.solve(iters, drop, max_seconds)
+
+    def state_residual(W, gamma):
+        """(the solver with the vortex gamma, its residual at W, the largest |R| / area)."""
+        at = solver.moved(solver.m, gamma_circ=gamma)
+        R = residual(at, W)
+        return at, R, float(np.max(np.abs(R) / at.m.area))
+
     W, gamma = solver.W, solver.gamma_circ
-    steps, res = 0, np.inf
-    for steps in range(1, newton + 1):
-        s = solver.moved(solver.m, gamma_circ=gamma)
-        R = residual(s, W)
+    s, R, res = state_residual(W, gamma)
+    steps = 0
+    while steps < newton and res >= 1e-11:
         cl = float(np.sum(loads(s, W, (0.25, 0.0))[0]))
         g_res = gamma - 0.5 * mach * cl if solver.vortex else 0.0
-        res = float(np.max(np.abs(R) / s.m.area))
-        if res < 1e-11:
-            steps -= 1
-            break
         try:
             dW, dG = _Jacobians(s, W, axis=0.25).solve(0.0, -R.ravel()[:, None], [-g_res])
         except RuntimeError:  # a singular steady Jacobian (SuperLU): keep the Runge-Kutta state
-            steps -= 1
             break
-        W1 = W + dW[:, 0].real.reshape(W.shape)
-        res1 = float(np.max(np.abs(residual(solver.moved(solver.m, gamma_circ=gamma + dG[0].real), W1)) / s.m.area))
+        W1, gamma1 = W + dW[:, 0].real.reshape(W.shape), gamma + dG[0].real
+        s1, R1, res1 = state_residual(W1, gamma1)
         if not res1 < res:  # Newton's method does not converge from here: keep the better state
-            steps -= 1
             break
-        W, gamma = W1, gamma + dG[0].real
-    s = solver.moved(solver.m, gamma_circ=gamma)
-    res = float(np.max(np.abs(residual(s, W)) / s.m.area))
+        W, gamma, s, R, res = W1, gamma1, s1, R1, res1
+        steps += 1
     s.W = W
     cl, cd = s.forces(s.wall_pressure(s.prim(W)[3]))
     return SteadyEuler(solver=s, W=W, gamma=float(gamma), cl=float(cl), cd=float(cd), drop=info["drop"],
